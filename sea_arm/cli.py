@@ -1,0 +1,145 @@
+"""``sea-arm``: list and run scenarios, run the benchmark, run the demo.
+
+Errors a user can fix (bad keys, values, files) are printed as one line, ``error: ...``, with exit
+status 2 and no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from . import scenarios
+from .errors import SeaArmError
+
+DEFAULT_RUNS = Path("runs")
+
+
+def _progress_bar(description: str, enabled: bool):
+    if not enabled:
+        return None, lambda: None
+    from tqdm import tqdm
+
+    bar = tqdm(total=100, desc=description, unit="%", file=sys.stderr, leave=False,
+               bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}")  # fmt: skip
+
+    def update(fraction: float) -> None:
+        bar.n = round(100 * fraction)
+        bar.refresh()
+
+    return update, bar.close
+
+
+def _summary(metrics: dict) -> list[str]:
+    lines = []
+    for key, value in metrics.items():
+        if key in ("scenario", "poses", "points") or isinstance(value, list):
+            continue
+        if isinstance(value, dict):
+            inner = ", ".join(
+                f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in value.items()
+            )
+            lines.append(f"  {key}: {inner}")
+        elif isinstance(value, float):
+            lines.append(f"  {key}: {value:.4g}")
+        else:
+            lines.append(f"  {key}: {value}")
+    return lines
+
+
+def cmd_list(_args) -> int:
+    for scenario in scenarios.all_scenarios():
+        print(f"{scenario.name:24s} [{scenario.robot}] {scenario.summary}")
+    return 0
+
+
+def run_one(name: str, out: Path, config_file, sets, seed, quiet: bool) -> dict:
+    from .runner import build_config, run_scenario
+
+    config = build_config(name, config_file, sets, seed)  # validates before any work
+    update, close = _progress_bar(name, not quiet)
+    try:
+        metrics = run_scenario(name, config, out, update)
+    finally:
+        close()
+    if not quiet:
+        print(f"ran {name} (seed {config.seed}, controller {config.controller.mode}) "
+              f"in {metrics['wall_time_s']:.1f} s")  # fmt: skip
+        print("\n".join(_summary(metrics)))
+        files = sorted(p.name for p in out.iterdir())
+        print(f"results in {out}/: {', '.join(files)}")
+    return metrics
+
+
+def cmd_run(args) -> int:
+    out = Path(args.out) if args.out else DEFAULT_RUNS / args.scenario
+    run_one(args.scenario, out, args.config, args.set or [], args.seed, args.quiet)
+    return 0
+
+
+def cmd_demo(args) -> int:
+    """The main job with its defaults: every scenario, results under runs/demo/."""
+    root = Path(args.out) if args.out else DEFAULT_RUNS / "demo"
+    for scenario in scenarios.all_scenarios():
+        run_one(scenario.name, root / scenario.name, None, [], None, args.quiet)
+    print(f"demo done: one folder per scenario in {root}/")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    from .bench import run_benchmark
+
+    results = run_benchmark(seconds=args.seconds, repeats=args.repeats)
+    if args.json:
+        print(json.dumps(results, indent=2))
+    else:
+        for key, value in results.items():
+            print(f"{key:24s} {value}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="sea-arm", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    sub.add_parser("list", help="list the scenarios").set_defaults(func=cmd_list)
+
+    run = sub.add_parser("run", help="run one scenario")
+    run.add_argument("scenario")
+    run.add_argument("--out", help="results folder (default runs/SCENARIO)")
+    run.add_argument("--config", help="TOML file laid over the defaults")
+    run.add_argument("--set", action="append", metavar="KEY=VALUE",
+                     help="override one key, e.g. --set controller.mode=rigid (repeatable)")  # fmt: skip
+    run.add_argument("--seed", type=int, help="random seed (default 0)")
+    run.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    run.set_defaults(func=cmd_run)
+
+    demo = sub.add_parser("demo", help="run every scenario with its defaults into runs/demo/")
+    demo.add_argument("--out")
+    demo.add_argument("--quiet", action="store_true")
+    demo.set_defaults(func=cmd_demo)
+
+    bench = sub.add_parser("bench", help="inner-loop benchmark on the arm at 1 kHz")
+    bench.add_argument("--json", action="store_true")
+    bench.add_argument("--seconds", type=float, default=2.0, help="simulated time per repeat [s]")
+    bench.add_argument("--repeats", type=int, default=7)
+    bench.set_defaults(func=cmd_bench)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except SeaArmError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

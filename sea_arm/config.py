@@ -1,0 +1,339 @@
+"""Typed configuration: frozen dataclasses with SI defaults, read from TOML and ``--set`` overrides.
+
+Every key carries its unit in its name (``ks_nm_per_deg``, ``rate_hz``). A resolved
+configuration is written back as ``config.toml``; each key in it can be given again with
+``--set dotted.key=value``. Bad values raise :class:`~sea_arm.errors.ConfigError` naming the key,
+the value and what is expected, before any simulation starts.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .errors import ConfigError
+from .presets import (
+    DYNAMIXEL,
+    PAPER_DESIGN_DEFLECTION_DEG,
+    PAPER_ENCODER_RESOLUTION_DEG,
+    PAPER_TORQUE_LIMIT_REGISTER,
+    ROBOTS,
+    TPU_RETARDATION_TIME_S,
+    servo_max_torque_nm,
+)
+
+CONTROLLER_MODES = ("sea-hybrid", "sea-pid", "rigid")
+
+
+def _check(ok: bool, key: str, value: object, expected: str) -> None:
+    if not ok:
+        raise ConfigError(key, value, expected)
+
+
+@dataclass(frozen=True)
+class PhysicsConfig:
+    # 1 kHz: the explicit servo model is stable there when every servo joint carries its reflected
+    # rotor inertia; 240-500 Hz oscillates (urdf/README.md).
+    rate_hz: float = 1000.0
+    gravity_m_per_s2: float = 9.81  # standard gravity
+
+    def __post_init__(self):
+        _check(self.rate_hz >= 200.0, "rate_hz", self.rate_hz, "must be >= 200 (explicit servo)")
+        _check(self.gravity_m_per_s2 >= 0.0, "gravity_m_per_s2", self.gravity_m_per_s2, "must be >= 0")
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    ideal: bool = False  # true: no quantisation and no noise anywhere (servo and spring encoders)
+    encoder_resolution_deg: float = PAPER_ENCODER_RESOLUTION_DEG  # spring encoder, paper 4.1
+    servo_quantisation: bool = True  # servo present/goal position in 4096 ticks/rev (e-manual)
+    noise_std_deg: float = 0.0  # seeded Gaussian noise on both angle readings [deg]
+
+    def __post_init__(self):
+        _check(
+            self.encoder_resolution_deg > 0.0 and math.isfinite(self.encoder_resolution_deg),
+            "encoder_resolution_deg", self.encoder_resolution_deg, "must be a finite number > 0",
+        )  # fmt: skip
+        _check(self.noise_std_deg >= 0.0, "noise_std_deg", self.noise_std_deg, "must be >= 0")
+
+
+@dataclass(frozen=True)
+class EstimatorConfig:
+    gravity: bool = True  # subtract the Pinocchio gravity load from the spring torque
+    inertial: bool = False  # add M(q) qdd + C(q, qd) qd from filtered measured velocities (RNEA)
+    velocity_filter_hz: float = 20.0  # first-order low-pass on differentiated angles [Hz]
+
+    def __post_init__(self):
+        _check(self.velocity_filter_hz > 0, "velocity_filter_hz", self.velocity_filter_hz, "must be > 0")
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    mode: str = "sea-hybrid"
+    # 100 Hz: a Dynamixel bus reading and writing a handful of servos at 1 Mbps runs at 50-200 Hz;
+    # the middle of that range. Independent of the physics rate.
+    rate_hz: float = 100.0
+    # Outer PID on the arm angle (goal-position correction per rad of error). Low gains: the
+    # gravity feedforward does the work; higher gains excite the arm's lightly damped spring mode
+    # and, with the 0.088 deg goal quantisation, limit-cycle (kp = 0.2 already doubles the jitter).
+    kp: float = 0.1  # [-]
+    ki_per_s: float = 0.5  # [1/s]
+    kd_s: float = 0.0  # [s]
+    integral_limit_deg: float = 3.0  # anti-windup bound on the integral's contribution [deg]
+    # Compensation: the reference offset moves at gain x (|tau| - tau0) [rad/s per N m], bounded
+    # by the servo's no-load speed x max_speed_fraction.
+    compensation_gain_rad_per_s_per_nm: float = 5.0
+    max_speed_fraction: float = 0.8
+    recovery_time_constant_s: float = 0.5  # offset decays exp(-t/T) once |tau| <= tau0
+    hysteresis_nm: float = 0.0  # leave compensation only below tau0 - hysteresis (0: off)
+    min_dwell_s: float = 0.0  # minimum time in a mode before switching again (0: off)
+    gravity_feedforward: bool = True  # pre-deflect springs and servos by the Pinocchio gravity load
+    velocity_feedforward: bool = True  # lead the goal by the servo's P-loop time constant
+
+    def __post_init__(self):
+        _check(self.mode in CONTROLLER_MODES, "mode", self.mode, f"one of {', '.join(CONTROLLER_MODES)}")
+        _check(self.rate_hz > 0, "rate_hz", self.rate_hz, "must be > 0")
+        for name in ("kp", "ki_per_s", "kd_s", "hysteresis_nm", "min_dwell_s", "integral_limit_deg"):
+            value = getattr(self, name)
+            _check(value >= 0, name, value, "must be >= 0")
+        for name in ("compensation_gain_rad_per_s_per_nm", "recovery_time_constant_s"):
+            value = getattr(self, name)
+            _check(value > 0, name, value, "must be > 0")
+        _check(
+            0 < self.max_speed_fraction <= 1, "max_speed_fraction", self.max_speed_fraction,
+            "must be in (0, 1]",
+        )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ServoConfig:
+    model: str = "MX-28"
+    supply_v: float = 12.0  # [V] datasheet operating point
+    torque_limit: int = PAPER_TORQUE_LIMIT_REGISTER  # register 0-1023; calibrated, see presets.py
+    p_gain: int = 32  # protocol 1.0 register default (e-manual); Kp = P/8
+    i_gain: int = 0  # Ki = I x 1000/2048
+    d_gain: int = 0  # Kd = D x 4/1000
+
+    def __post_init__(self):
+        _check(self.model in DYNAMIXEL, "model", self.model, f"one of {', '.join(DYNAMIXEL)}")
+        sheet = DYNAMIXEL[self.model]
+        _check(
+            sheet.supply_v[0] <= self.supply_v <= sheet.supply_v[-1], "supply_v", self.supply_v,
+            f"within the datasheet's {sheet.supply_v[0]}-{sheet.supply_v[-1]} V",
+        )  # fmt: skip
+        _check(0 < self.torque_limit <= 1023, "torque_limit", self.torque_limit, "an integer in 1..1023")
+        for name in ("p_gain", "i_gain", "d_gain"):
+            value = getattr(self, name)
+            _check(0 <= value <= 254, name, value, "an integer register value in 0..254")
+        _check(self.p_gain > 0, "p_gain", self.p_gain, "must be > 0 to hold a position")
+
+    @property
+    def max_torque_nm(self) -> float:
+        return servo_max_torque_nm(self.model, self.supply_v, self.torque_limit)
+
+
+@dataclass(frozen=True)
+class SpringConfig:
+    ks_nm_per_deg: float = 0.066  # paper, section 4.1 (measured)
+    # TPU damping: the paper gives none. Kelvin-Voigt with an 8 ms retardation time
+    # (presets.TPU_RETARDATION_TIME_S x Ks): 0.03 N m s/rad for the paper's spring, a damping ratio
+    # of about 0.27 on the bench; see README "Spring".
+    damping_nm_s_per_rad: float = 0.03
+    design_deflection_deg: float = PAPER_DESIGN_DEFLECTION_DEG  # paper, Table 2
+    hard_stop_deg: float = 12.0  # coils touch: modelling choice, a little past the design range
+    hard_stop_stiffness_ratio: float = 30.0  # stop stiffness / Ks: modelling choice
+    tau0_nm: float = 0.2  # interaction-torque threshold of the hybrid controller
+
+    def __post_init__(self):
+        for name in ("ks_nm_per_deg", "design_deflection_deg", "tau0_nm", "hard_stop_stiffness_ratio"):
+            value = getattr(self, name)
+            _check(value > 0 and math.isfinite(value), name, value, "must be a finite number > 0")
+        _check(
+            self.damping_nm_s_per_rad >= 0 and math.isfinite(self.damping_nm_s_per_rad),
+            "damping_nm_s_per_rad", self.damping_nm_s_per_rad, "must be a finite number >= 0",
+        )  # fmt: skip
+        _check(
+            self.hard_stop_deg >= self.design_deflection_deg, "hard_stop_deg", self.hard_stop_deg,
+            f"must be >= design_deflection_deg ({self.design_deflection_deg})",
+        )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class ProbeConfig:
+    # A known force at the palm (arm) or tip (bench) in world axes [N], for checking the estimator
+    # against J^T F. Zero: no probe.
+    hand_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self):
+        _check(len(self.hand_force_n) == 3, "hand_force_n", list(self.hand_force_n), "[fx, fy, fz]")
+        _check(
+            all(math.isfinite(v) for v in self.hand_force_n), "hand_force_n",
+            list(self.hand_force_n), "finite numbers",
+        )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Config:
+    """A full run configuration; ``scenario`` holds the chosen scenario's own parameters."""
+
+    robot: str = "arm"
+    seed: int = 0
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+    sensors: SensorConfig = field(default_factory=SensorConfig)
+    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    servos: dict[str, ServoConfig] = field(default_factory=dict)
+    springs: dict[str, SpringConfig] = field(default_factory=dict)
+    probe: ProbeConfig = field(default_factory=ProbeConfig)
+    scenario: Any = None
+
+    def __post_init__(self):
+        _check(self.robot in ROBOTS, "robot", self.robot, f"one of {', '.join(ROBOTS)}")
+        preset = ROBOTS[self.robot]
+        seas = set(preset.default_ks_nm_per_deg)
+        for name in self.servos:
+            _check(name in preset.servo_models, f"servos.{name}", name,
+                   f"a servo joint of '{self.robot}': {', '.join(preset.servo_models)}")  # fmt: skip
+        for name, spring in self.springs.items():
+            _check(name in seas, f"springs.{name}", name,
+                   f"an SEA joint of '{self.robot}': {', '.join(sorted(seas))}")  # fmt: skip
+            servo = self.servos.get(name)
+            if servo is not None:
+                _check(
+                    spring.tau0_nm < servo.max_torque_nm, f"springs.{name}.tau0_nm", spring.tau0_nm,
+                    f"below the {servo.model}'s maximum torque {servo.max_torque_nm:.3f} N m",
+                )  # fmt: skip
+
+
+def default_config(robot: str, scenario_params: Any = None, seed: int = 0) -> Config:
+    """The defaults of ``robot`` with every servo and spring listed by joint name."""
+    preset = ROBOTS[robot]
+    servos = {name: ServoConfig(model=model) for name, model in preset.servo_models.items()}
+    springs = {}
+    for name, tau0 in preset.default_tau0_nm.items():
+        ks = preset.default_ks_nm_per_deg[name]
+        damping = round(ks * 180.0 / math.pi * TPU_RETARDATION_TIME_S, 4)
+        springs[name] = SpringConfig(ks_nm_per_deg=ks, damping_nm_s_per_rad=damping, tau0_nm=tau0)
+    return Config(robot=robot, seed=seed, servos=servos, springs=springs, scenario=scenario_params)
+
+
+# ---------------------------------------------------------------------------------------------
+# dict <-> dataclass
+
+
+def to_dict(obj: Any) -> Any:
+    """A TOML-ready plain structure (tuples become lists, None values are dropped)."""
+    if dataclasses.is_dataclass(obj):
+        return {
+            f.name: to_dict(getattr(obj, f.name))
+            for f in dataclasses.fields(obj)
+            if getattr(obj, f.name) is not None
+        }
+    if isinstance(obj, dict):
+        return {k: to_dict(v) for k, v in obj.items()}
+    if isinstance(obj, (tuple, list)):
+        return [to_dict(v) for v in obj]
+    return obj
+
+
+def _coerce(tp: Any, value: Any, key: str, default: Any) -> Any:
+    origin = typing.get_origin(tp)
+    if dataclasses.is_dataclass(tp):
+        _check(isinstance(value, dict), key, value, "a table")
+        return from_dict(tp, value, key, default)
+    if origin is dict:
+        _check(isinstance(value, dict), key, value, "a table of tables by joint name")
+        _, item_tp = typing.get_args(tp)
+        out = dict(default or {})
+        for name, sub in value.items():
+            out[name] = _coerce(item_tp, sub, f"{key}.{name}", out.get(name))
+        return out
+    if origin is tuple:
+        _check(isinstance(value, (list, tuple)), key, value, "a list of numbers")
+        return tuple(_coerce(float, v, key, None) for v in value)
+    if tp is bool:
+        _check(isinstance(value, bool), key, value, "true or false")
+        return value
+    if tp is int:
+        _check(isinstance(value, int) and not isinstance(value, bool), key, value, "an integer")
+        return value
+    if tp is float:
+        _check(
+            isinstance(value, (int, float)) and not isinstance(value, bool), key, value, "a number"
+        )
+        _check(math.isfinite(float(value)), key, value, "a finite number")
+        return float(value)
+    if tp is str:
+        _check(isinstance(value, str), key, value, "a string")
+        return value
+    return value
+
+
+def from_dict(cls: type, data: dict, prefix: str = "", default: Any = None) -> Any:
+    """Build ``cls`` from ``data`` over ``default`` (or the class defaults), checking every key."""
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    base = default if default is not None else cls()
+    kwargs = {name: getattr(base, name) for name in fields}
+    for key, value in data.items():
+        full = f"{prefix}.{key}" if prefix else key
+        if key not in fields:
+            raise ConfigError(full, value, f"an unknown key; expected one of {', '.join(fields)}")
+        tp = hints[key]
+        if key == "scenario":
+            tp = type(base.scenario)
+            _check(dataclasses.is_dataclass(tp), full, value, "no parameters for this scenario")
+        if isinstance(tp, types.UnionType):  # X | None
+            tp = next(a for a in typing.get_args(tp) if a is not type(None))
+        kwargs[key] = _coerce(tp, value, full, kwargs[key])
+    try:
+        return cls(**kwargs)
+    except ConfigError as err:
+        raise err.prefixed(prefix) from None
+
+
+def merge(config: Config, data: dict) -> Config:
+    """``config`` with the values of ``data`` (a nested dict as read from TOML) laid over it."""
+    return from_dict(Config, data, "", config)
+
+
+def parse_set(assignment: str) -> dict:
+    """``'a.b.c=value'`` -> ``{'a': {'b': {'c': value}}}``; the value is read as TOML."""
+    key, sep, raw = assignment.partition("=")
+    key = key.strip()
+    if not sep or not key:
+        raise ConfigError("--set", assignment, "dotted.key=value")
+    try:
+        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw.strip()  # a bare word such as sea-hybrid
+    out: dict = {}
+    node = out
+    parts = key.split(".")
+    for part in parts[:-1]:
+        node = node.setdefault(part, {})
+    node[parts[-1]] = value
+    return out
+
+
+def load_toml(path: str | Path) -> dict:
+    path = Path(path)
+    try:
+        with path.open("rb") as handle:
+            return tomllib.load(handle)
+    except FileNotFoundError:
+        raise ConfigError("--config", str(path), "an existing TOML file") from None
+    except tomllib.TOMLDecodeError as err:
+        raise ConfigError("--config", str(path), f"valid TOML ({err})") from None
+
+
+def dump_toml(config: Config) -> str:
+    import tomli_w
+
+    return tomli_w.dumps(to_dict(config))

@@ -1,0 +1,143 @@
+"""The paper's hybrid position controller with torque-threshold switching (section 3.5, eq. 3).
+
+A pure step function on measurements, ``hybrid_step(params, state, inputs, dt) -> (command,
+state)``, testable without PyBullet. One instance per servo joint; on an SEA joint:
+
+- **nominal** (:math:`|\\hat\\tau_{int}| \\le \\tau_0`): a PID on the estimated arm angle
+  (motor + spring, eq. 2) produces the servo's goal position. The PID's error is taken on the arm
+  angle *without* the person's passive deflection :math:`\\hat\\tau_{int}/K_s`, so below the
+  threshold the arm yields only by the spring's own compliance and the reference is untouched;
+  the PID removes what the feedforward (gravity sag of spring and servo, servo lag) leaves.
+- **torque compensation** (:math:`|\\hat\\tau_{int}| > \\tau_0`): the reference offset moves in
+  the direction of the spring's deflection at :math:`k_c(|\\hat\\tau_{int}| - \\tau_0)`, bounded by
+  the servo's speed, which carries the motor with the push and unloads the spring toward
+  :math:`\\tau_0`. The PID integral is frozen.
+- **recovery**: once back in range the offset decays as :math:`e^{-t/T_r}`, bounded by the same
+  speed: the modified reference converges gradually to the original.
+- the modified reference is kept inside the joint's limits (the bench's upper limit is 210 deg).
+
+Modes: ``sea-hybrid`` (all of the above), ``sea-pid`` (the same PID, never switching) and
+``rigid`` (spring locked, PID on the servo-measured angle, no switching).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from .errors import SeaArmError
+
+
+class ControlInputError(SeaArmError):
+    """A controller input is not a finite number."""
+
+
+@dataclass(frozen=True)
+class HybridParams:
+    tau0_nm: float  # switching threshold [N m]
+    lower_rad: float  # joint limits the modified reference respects [rad]
+    upper_rad: float
+    spring_stiffness_nm_per_rad: float | None  # None on a rigid joint
+    mode: str = "sea-hybrid"
+    kp: float = 0.1  # [-]
+    ki_per_s: float = 0.5  # [1/s]
+    kd_s: float = 0.0  # [s]
+    integral_limit_rad: float = math.radians(10.0)
+    compensation_gain: float = 5.0  # [rad/s per N m]
+    max_rate_rad_s: float = 4.6  # bound on the offset's rate [rad/s]
+    recovery_time_constant_s: float = 0.5
+    hysteresis_nm: float = 0.0
+    min_dwell_s: float = 0.0
+
+    def __post_init__(self):
+        if not (self.tau0_nm > 0.0 and math.isfinite(self.tau0_nm)):
+            raise ControlInputError(f"tau0_nm={self.tau0_nm!r}: must be a finite number > 0")
+        if not self.lower_rad < self.upper_rad:
+            raise ControlInputError(f"limits [{self.lower_rad}, {self.upper_rad}]: lower < upper")
+
+
+@dataclass(frozen=True)
+class HybridState:
+    offset_rad: float = 0.0  # modified reference minus reference
+    integral_rad_s: float = 0.0
+    last_error_rad: float = 0.0
+    compensating: bool = False
+    time_in_mode_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class HybridInputs:
+    reference_rad: float  # original arm-angle reference
+    reference_velocity_rad_s: float
+    arm_angle_rad: float  # measured motor + spring angle (servo angle on a rigid joint)
+    tau_interaction_nm: float  # estimate; 0 on a rigid joint
+    feedforward_rad: float = 0.0  # goal minus arm reference that holds the reference unloaded
+
+
+@dataclass(frozen=True)
+class HybridCommand:
+    goal_rad: float  # servo goal position
+    reference_modified_rad: float
+    compensating: bool
+
+
+def _clip(value: float, low: float, high: float) -> float:
+    return low if value < low else (high if value > high else value)
+
+
+def hybrid_step(
+    p: HybridParams, s: HybridState, u: HybridInputs, dt: float
+) -> tuple[HybridCommand, HybridState]:
+    """One controller period of length ``dt`` [s]."""
+    for name in ("reference_rad", "reference_velocity_rad_s", "arm_angle_rad",
+                 "tau_interaction_nm", "feedforward_rad"):  # fmt: skip
+        value = getattr(u, name)
+        if not math.isfinite(value):
+            raise ControlInputError(f"{name}={value!r}: controller inputs must be finite")
+    tau = u.tau_interaction_nm
+    compensating = s.compensating
+    if p.mode == "sea-hybrid" and s.time_in_mode_s >= p.min_dwell_s:
+        if not compensating and abs(tau) > p.tau0_nm:
+            compensating = True
+        elif compensating and abs(tau) <= p.tau0_nm - p.hysteresis_nm:
+            compensating = False
+    elif p.mode != "sea-hybrid":
+        compensating = False
+    time_in_mode = 0.0 if compensating != s.compensating else s.time_in_mode_s + dt
+
+    offset = s.offset_rad
+    if compensating:
+        excess = tau - math.copysign(p.tau0_nm, tau)
+        offset += _clip(p.compensation_gain * excess, -p.max_rate_rad_s, p.max_rate_rad_s) * dt
+    elif offset != 0.0:
+        step = offset * (1.0 - math.exp(-dt / p.recovery_time_constant_s))
+        bound = p.max_rate_rad_s * dt
+        offset -= _clip(step, -bound, bound)
+    reference_modified = _clip(u.reference_rad + offset, p.lower_rad, p.upper_rad)
+    offset = reference_modified - u.reference_rad
+
+    integral, last_error = s.integral_rad_s, s.last_error_rad
+    if compensating:
+        correction = p.ki_per_s * integral  # frozen
+    else:
+        arm = u.arm_angle_rad
+        if p.mode != "rigid" and p.spring_stiffness_nm_per_rad:
+            arm -= tau / p.spring_stiffness_nm_per_rad  # the person's passive deflection
+        error = reference_modified - arm
+        if p.ki_per_s > 0.0:
+            bound = p.integral_limit_rad / p.ki_per_s
+            integral = _clip(integral + error * dt, -bound, bound)
+        derivative = (error - last_error) / dt
+        correction = p.kp * error + p.ki_per_s * integral + p.kd_s * derivative
+        last_error = error
+    goal = reference_modified + u.feedforward_rad + correction
+    command = HybridCommand(goal, reference_modified, compensating)
+    state = replace(
+        s,
+        offset_rad=offset,
+        integral_rad_s=integral,
+        last_error_rad=last_error,
+        compensating=compensating,
+        time_in_mode_s=time_in_mode,
+    )
+    return command, state

@@ -1,0 +1,82 @@
+"""Resolve a configuration, run a scenario and write its results to a folder.
+
+Precedence, lowest first: package defaults, the scenario's defaults, ``--config FILE.toml``,
+``--set key=value`` (in order), ``--seed``. Everything is validated before the run starts.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import scenarios
+from .config import Config, default_config, dump_toml, load_toml, merge, parse_set
+from .errors import ConfigError
+
+
+def build_config(
+    scenario_name: str,
+    config_file: str | Path | None = None,
+    sets: tuple[str, ...] | list[str] = (),
+    seed: int | None = None,
+) -> Config:
+    scenario = scenarios.get(scenario_name)
+    config = default_config(scenario.robot, scenario.params_type())
+    layers: list[dict] = [scenario.defaults]
+    if config_file is not None:
+        layers.append(load_toml(config_file))
+    layers.extend(parse_set(item) for item in sets)
+    if seed is not None:
+        layers.append({"seed": seed})
+    for layer in layers:
+        if "robot" in layer and layer["robot"] != scenario.robot:
+            raise ConfigError("robot", layer["robot"], f"'{scenario.robot}' for {scenario_name}")
+        config = merge(config, layer)
+    return config
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, (np.floating, float)):
+        value = float(value)
+        return value if math.isfinite(value) else None
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def run_scenario(
+    scenario_name: str, config: Config, out_dir: str | Path, progress=None
+) -> dict[str, Any]:
+    """Run ``scenario_name`` with ``config``; writes ``config.toml`` (before the run),
+    ``metrics.json``, ``log.npz`` and the figures to ``out_dir``. Returns the metrics."""
+    scenario = scenarios.get(scenario_name)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.toml").write_text(
+        f"# sea-arm run {scenario_name}: fully resolved configuration; every key can be given\n"
+        f"# back with --set dotted.key=value. Units are in the key names.\n" + dump_toml(config)
+    )
+    started = time.perf_counter()
+    result = scenario.run(config, progress)
+    metrics = {"scenario": scenario_name, **result.metrics}
+    metrics["wall_time_s"] = round(time.perf_counter() - started, 3)
+    (out / "metrics.json").write_text(json.dumps(_jsonable(metrics), indent=2) + "\n")
+    if result.log:
+        np.savez_compressed(out / "log.npz", **result.log)
+    for stem, figure in result.figures.items():
+        figure.savefig(out / f"{stem}.png", dpi=110, bbox_inches="tight")
+        import matplotlib.pyplot as plt
+
+        plt.close(figure)
+    return metrics

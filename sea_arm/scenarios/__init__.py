@@ -1,0 +1,50 @@
+"""Scenario registry: ``sea-arm list`` shows these, ``sea-arm run NAME`` runs one."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+from ..errors import ConfigError
+
+
+@dataclass
+class ScenarioResult:
+    metrics: dict[str, Any]
+    log: dict[str, Any] = field(default_factory=dict)  # name -> numpy array
+    figures: dict[str, Any] = field(default_factory=dict)  # file stem -> matplotlib Figure
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    robot: str
+    summary: str
+    params_type: type
+    run: Callable[..., ScenarioResult]  # (config, progress) -> ScenarioResult
+    defaults: dict[str, Any] = field(default_factory=dict)  # config overrides, e.g. controller mode
+
+
+REGISTRY: dict[str, Scenario] = {}
+
+
+def register(scenario: Scenario) -> Scenario:
+    REGISTRY[scenario.name] = scenario
+    return scenario
+
+
+def get(name: str) -> Scenario:
+    _load_all()
+    if name not in REGISTRY:
+        raise ConfigError("scenario", name, f"one of {', '.join(sorted(REGISTRY))}")
+    return REGISTRY[name]
+
+
+def all_scenarios() -> list[Scenario]:
+    _load_all()
+    return [REGISTRY[k] for k in sorted(REGISTRY)]
+
+
+def _load_all() -> None:
+    from . import arm_hold  # noqa: F401  (registers itself)

@@ -1,0 +1,200 @@
+"""A PyBullet world of our own holding one SEA robot, external forces and a log.
+
+Users with their own PyBullet loop use :class:`sea_arm.robot.SeaRobot` directly; the scenarios use
+this class. It creates a private ``DIRECT`` client (nothing global), loads the robot's URDF with
+``URDF_USE_INERTIA_FROM_FILE`` and steps physics at ``physics.rate_hz``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as pb
+
+from .config import Config
+from .model import RobotModel
+from .presets import ROBOTS
+from .robot import SeaRobot
+
+Vector = tuple[float, float, float]
+
+
+def _cross(a: Vector, b: Vector) -> Vector:
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+class ExternalLoad:
+    """Something that pushes on the robot; :meth:`apply` is called before every physics step."""
+
+    def apply(self, sim: Simulation, time_s: float) -> None:  # pragma: no cover - interface
+        raise NotImplementedError
+
+
+@dataclass
+class PointForce(ExternalLoad):
+    """A force in world axes [N] at the origin of ``link``'s URDF frame, ``force_n(t)``."""
+
+    link: str
+    force_n: Callable[[float], Vector]
+
+    def apply(self, sim: Simulation, time_s: float) -> None:
+        force = self.force_n(time_s)
+        if force[0] == 0.0 and force[1] == 0.0 and force[2] == 0.0:
+            return
+        link = sim.robot.joint_map.link_index[self.link]
+        cid = sim.client_id
+        position = pb.getLinkState(sim.body_id, link, computeForwardKinematics=True, physicsClientId=cid)[4]
+        pb.applyExternalForce(sim.body_id, link, force, position, pb.WORLD_FRAME, physicsClientId=cid)
+
+
+@dataclass
+class AxisTorque(ExternalLoad):
+    """A pure torque ``torque_nm(t)`` [N m] about ``joint``'s axis, on the joint's child link: a
+    mass hanging from a flywheel on that joint, or the paper's 0.05 m load arm.
+
+    Applied as a couple of two opposite forces, ``+F`` and ``-F`` at ``±radius`` from the axis.
+    """
+
+    joint: str
+    torque_nm: Callable[[float], float]
+    radius_m: float = 0.05
+
+    def apply(self, sim: Simulation, time_s: float) -> None:
+        torque = self.torque_nm(time_s)
+        if torque == 0.0:
+            return
+        cid, body = sim.client_id, sim.body_id
+        j = sim.robot.joint_map.joint_index[self.joint]
+        axis_local = pb.getJointInfo(body, j, physicsClientId=cid)[13]
+        state = pb.getLinkState(body, j, computeForwardKinematics=True, physicsClientId=cid)
+        origin, orientation = state[4], state[5]
+        rot = pb.getMatrixFromQuaternion(orientation)
+        axis = tuple(sum(rot[3 * r + c] * axis_local[c] for c in range(3)) for r in range(3))
+        helper = (1.0, 0.0, 0.0) if abs(axis[0]) < 0.9 else (0.0, 1.0, 0.0)
+        u = _cross(axis, helper)
+        norm = math.sqrt(sum(v * v for v in u))
+        u = tuple(v / norm for v in u)
+        f_dir = _cross(axis, u)
+        f = tuple(torque / (2.0 * self.radius_m) * v for v in f_dir)
+        for sign in (1.0, -1.0):
+            point = tuple(o + sign * self.radius_m * v for o, v in zip(origin, u, strict=True))
+            force = tuple(sign * v for v in f)
+            pb.applyExternalForce(body, j, force, point, pb.WORLD_FRAME, physicsClientId=cid)
+
+
+class Recorder:
+    """Controller-rate log of a run: time and, per joint, angles, torques, references and mode."""
+
+    def __init__(self):
+        self.columns: dict[str, list[float]] = {}
+
+    def add(self, key: str, value: float) -> None:
+        self.columns.setdefault(key, []).append(value)
+
+    def record(self, sim: Simulation, references: dict[str, float]) -> None:
+        robot = sim.robot
+        positions = robot.joint_positions()
+        arm = robot.arm_angles(positions)
+        torques = robot.servo_torques()
+        self.add("time_s", sim.time_s)
+        for name in robot.servo_names:
+            command = robot.last_commands.get(name)
+            reading = robot.last_readings[name]
+            self.add(f"{name}.arm_rad", arm[name])
+            self.add(f"{name}.motor_rad", positions[robot.model.servo_joints[name]])
+            self.add(f"{name}.reference_rad", references.get(name, robot.hold_angles.get(name, 0.0)))
+            self.add(f"{name}.reference_modified_rad",
+                     command.reference_modified_rad if command else math.nan)  # fmt: skip
+            self.add(f"{name}.goal_rad", command.goal_rad if command else math.nan)
+            self.add(f"{name}.mode", float(command.compensating) if command else 0.0)
+            self.add(f"{name}.servo_torque_nm", torques[name])
+            if name in robot.springs:
+                sea = next(s for s in robot.model.seas if s.name == name)
+                deflection = positions[sea.spring]
+                self.add(f"{name}.spring_rad", deflection)
+                self.add(f"{name}.spring_torque_nm", -robot.springs[name].torque(deflection, 0.0))
+                self.add(f"{name}.tau_interaction_nm", reading.tau_interaction_nm)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {k: np.asarray(v, dtype=float) for k, v in self.columns.items()}
+
+
+class Simulation:
+    """One robot in a private PyBullet client. Use as a context manager, or call :meth:`close`."""
+
+    def __init__(self, config: Config, held_joints: Iterable[str] = ()):
+        preset = ROBOTS[config.robot]
+        self.config = config
+        self.client_id = pb.connect(pb.DIRECT)
+        cid = self.client_id
+        pb.setGravity(0.0, 0.0, -config.physics.gravity_m_per_s2, physicsClientId=cid)
+        pb.setTimeStep(1.0 / config.physics.rate_hz, physicsClientId=cid)
+        self.body_id = pb.loadURDF(
+            str(preset.urdf), useFixedBase=True, flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid
+        )
+        self.model = RobotModel(preset.urdf)
+        self.robot = SeaRobot(
+            cid, self.body_id, self.model, config, np.random.default_rng(config.seed), tuple(held_joints)
+        )
+        self.loads: list[ExternalLoad] = []
+        self.time_s = 0.0
+
+    def __enter__(self) -> Simulation:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def close(self) -> None:
+        if self.client_id is not None and pb.isConnected(self.client_id):
+            pb.disconnect(self.client_id)
+        self.client_id = None
+
+    @property
+    def dt(self) -> float:
+        return self.robot.dt_physics
+
+    def reset(self, arm_angles: dict[str, float]) -> None:
+        self.robot.reset(arm_angles)
+        self.time_s = 0.0
+
+    def step(
+        self,
+        references: dict[str, float],
+        velocities: dict[str, float] | None = None,
+        recorder: Recorder | None = None,
+    ) -> bool:
+        """One physics step; returns True when a controller period started in it (and then logs
+        the state, measurements and commands of that instant to ``recorder``)."""
+        tick = self.robot.step(references, velocities)
+        if tick and recorder is not None:
+            recorder.record(self, references)
+        for load in self.loads:
+            load.apply(self, self.time_s)
+        pb.stepSimulation(physicsClientId=self.client_id)
+        self.time_s += self.robot.dt_physics
+        return tick
+
+    def run(
+        self,
+        duration_s: float,
+        reference: Callable[[float], tuple[dict[str, float], dict[str, float]]] | None = None,
+        recorder: Recorder | None = None,
+        on_tick: Callable[[Simulation], None] | None = None,
+    ) -> None:
+        """Step for ``duration_s`` [s]; ``reference(t)`` gives (angles, velocities) per servo.
+
+        The reference is evaluated once per controller period; ``recorder`` logs then too.
+        """
+        steps = round(duration_s / self.robot.dt_physics)
+        refs: dict[str, float] = {}
+        vels: dict[str, float] = {}
+        period = self.robot.control_period_steps
+        for _ in range(steps):
+            if reference is not None and self.robot.step_count % period == 0:
+                refs, vels = reference(self.time_s)
+            if self.step(refs, vels, recorder) and on_tick is not None:
+                on_tick(self)
