@@ -22,8 +22,14 @@ def _progress_bar(description: str, enabled: bool):
         return None, lambda: None
     from tqdm import tqdm
 
-    bar = tqdm(total=100, desc=description, unit="%", file=sys.stderr, leave=False,
-               bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}")  # fmt: skip
+    bar = tqdm(
+        total=100,
+        desc=description,
+        unit="%",
+        file=sys.stderr,
+        leave=False,
+        bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}",
+    )
 
     def update(fraction: float) -> None:
         bar.n = round(100 * fraction)
@@ -65,8 +71,10 @@ def run_one(name: str, out: Path, config_file, sets, seed, quiet: bool) -> dict:
     finally:
         close()
     if not quiet:
-        print(f"ran {name} (seed {config.seed}, controller {config.controller.mode}) "
-              f"in {metrics['wall_time_s']:.1f} s")  # fmt: skip
+        print(
+            f"ran {name} (seed {config.seed}, controller {config.controller.mode}) "
+            f"in {metrics['wall_time_s']:.1f} s"
+        )
         print("\n".join(_summary(metrics)))
         files = sorted(p.name for p in out.iterdir())
         print(f"results in {out}/: {', '.join(files)}")
@@ -109,8 +117,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("scenario")
     run.add_argument("--out", help="results folder (default runs/SCENARIO)")
     run.add_argument("--config", help="TOML file laid over the defaults")
-    run.add_argument("--set", action="append", metavar="KEY=VALUE",
-                     help="override one key, e.g. --set controller.mode=rigid (repeatable)")  # fmt: skip
+    run.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="override one key, e.g. --set controller.mode=rigid (repeatable)",
+    )
     run.add_argument("--seed", type=int, help="random seed (default 0)")
     run.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
     run.set_defaults(func=cmd_run)

@@ -10,12 +10,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 import types
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+import tomllib
 
 from .errors import ConfigError
 from .presets import (
@@ -45,7 +46,9 @@ class PhysicsConfig:
 
     def __post_init__(self):
         _check(self.rate_hz >= 200.0, "rate_hz", self.rate_hz, "must be >= 200 (explicit servo)")
-        _check(self.gravity_m_per_s2 >= 0.0, "gravity_m_per_s2", self.gravity_m_per_s2, "must be >= 0")
+        _check(
+            self.gravity_m_per_s2 >= 0.0, "gravity_m_per_s2", self.gravity_m_per_s2, "must be >= 0"
+        )
 
 
 @dataclass(frozen=True)
@@ -58,8 +61,10 @@ class SensorConfig:
     def __post_init__(self):
         _check(
             self.encoder_resolution_deg > 0.0 and math.isfinite(self.encoder_resolution_deg),
-            "encoder_resolution_deg", self.encoder_resolution_deg, "must be a finite number > 0",
-        )  # fmt: skip
+            "encoder_resolution_deg",
+            self.encoder_resolution_deg,
+            "must be a finite number > 0",
+        )
         _check(self.noise_std_deg >= 0.0, "noise_std_deg", self.noise_std_deg, "must be >= 0")
 
 
@@ -70,7 +75,12 @@ class EstimatorConfig:
     velocity_filter_hz: float = 20.0  # first-order low-pass on differentiated angles [Hz]
 
     def __post_init__(self):
-        _check(self.velocity_filter_hz > 0, "velocity_filter_hz", self.velocity_filter_hz, "must be > 0")
+        _check(
+            self.velocity_filter_hz > 0,
+            "velocity_filter_hz",
+            self.velocity_filter_hz,
+            "must be > 0",
+        )
 
 
 @dataclass(frozen=True)
@@ -97,18 +107,32 @@ class ControllerConfig:
     velocity_feedforward: bool = True  # lead the goal by the servo's P-loop time constant
 
     def __post_init__(self):
-        _check(self.mode in CONTROLLER_MODES, "mode", self.mode, f"one of {', '.join(CONTROLLER_MODES)}")
+        _check(
+            self.mode in CONTROLLER_MODES,
+            "mode",
+            self.mode,
+            f"one of {', '.join(CONTROLLER_MODES)}",
+        )
         _check(self.rate_hz > 0, "rate_hz", self.rate_hz, "must be > 0")
-        for name in ("kp", "ki_per_s", "kd_s", "hysteresis_nm", "min_dwell_s", "integral_limit_deg"):
+        for name in (
+            "kp",
+            "ki_per_s",
+            "kd_s",
+            "hysteresis_nm",
+            "min_dwell_s",
+            "integral_limit_deg",
+        ):
             value = getattr(self, name)
             _check(value >= 0, name, value, "must be >= 0")
         for name in ("compensation_gain_rad_per_s_per_nm", "recovery_time_constant_s"):
             value = getattr(self, name)
             _check(value > 0, name, value, "must be > 0")
         _check(
-            0 < self.max_speed_fraction <= 1, "max_speed_fraction", self.max_speed_fraction,
+            0 < self.max_speed_fraction <= 1,
+            "max_speed_fraction",
+            self.max_speed_fraction,
             "must be in (0, 1]",
-        )  # fmt: skip
+        )
 
 
 @dataclass(frozen=True)
@@ -124,10 +148,17 @@ class ServoConfig:
         _check(self.model in DYNAMIXEL, "model", self.model, f"one of {', '.join(DYNAMIXEL)}")
         sheet = DYNAMIXEL[self.model]
         _check(
-            sheet.supply_v[0] <= self.supply_v <= sheet.supply_v[-1], "supply_v", self.supply_v,
+            sheet.supply_v[0] <= self.supply_v <= sheet.supply_v[-1],
+            "supply_v",
+            self.supply_v,
             f"within the datasheet's {sheet.supply_v[0]}-{sheet.supply_v[-1]} V",
-        )  # fmt: skip
-        _check(0 < self.torque_limit <= 1023, "torque_limit", self.torque_limit, "an integer in 1..1023")
+        )
+        _check(
+            0 < self.torque_limit <= 1023,
+            "torque_limit",
+            self.torque_limit,
+            "an integer in 1..1023",
+        )
         for name in ("p_gain", "i_gain", "d_gain"):
             value = getattr(self, name)
             _check(0 <= value <= 254, name, value, "an integer register value in 0..254")
@@ -151,17 +182,26 @@ class SpringConfig:
     tau0_nm: float = 0.2  # interaction-torque threshold of the hybrid controller
 
     def __post_init__(self):
-        for name in ("ks_nm_per_deg", "design_deflection_deg", "tau0_nm", "hard_stop_stiffness_ratio"):
+        for name in (
+            "ks_nm_per_deg",
+            "design_deflection_deg",
+            "tau0_nm",
+            "hard_stop_stiffness_ratio",
+        ):
             value = getattr(self, name)
             _check(value > 0 and math.isfinite(value), name, value, "must be a finite number > 0")
         _check(
             self.damping_nm_s_per_rad >= 0 and math.isfinite(self.damping_nm_s_per_rad),
-            "damping_nm_s_per_rad", self.damping_nm_s_per_rad, "must be a finite number >= 0",
-        )  # fmt: skip
+            "damping_nm_s_per_rad",
+            self.damping_nm_s_per_rad,
+            "must be a finite number >= 0",
+        )
         _check(
-            self.hard_stop_deg >= self.design_deflection_deg, "hard_stop_deg", self.hard_stop_deg,
+            self.hard_stop_deg >= self.design_deflection_deg,
+            "hard_stop_deg",
+            self.hard_stop_deg,
             f"must be >= design_deflection_deg ({self.design_deflection_deg})",
-        )  # fmt: skip
+        )
 
 
 @dataclass(frozen=True)
@@ -173,9 +213,11 @@ class ProbeConfig:
     def __post_init__(self):
         _check(len(self.hand_force_n) == 3, "hand_force_n", list(self.hand_force_n), "[fx, fy, fz]")
         _check(
-            all(math.isfinite(v) for v in self.hand_force_n), "hand_force_n",
-            list(self.hand_force_n), "finite numbers",
-        )  # fmt: skip
+            all(math.isfinite(v) for v in self.hand_force_n),
+            "hand_force_n",
+            list(self.hand_force_n),
+            "finite numbers",
+        )
 
 
 @dataclass(frozen=True)
@@ -198,17 +240,27 @@ class Config:
         preset = ROBOTS[self.robot]
         seas = set(preset.default_ks_nm_per_deg)
         for name in self.servos:
-            _check(name in preset.servo_models, f"servos.{name}", name,
-                   f"a servo joint of '{self.robot}': {', '.join(preset.servo_models)}")  # fmt: skip
+            _check(
+                name in preset.servo_models,
+                f"servos.{name}",
+                name,
+                f"a servo joint of '{self.robot}': {', '.join(preset.servo_models)}",
+            )
         for name, spring in self.springs.items():
-            _check(name in seas, f"springs.{name}", name,
-                   f"an SEA joint of '{self.robot}': {', '.join(sorted(seas))}")  # fmt: skip
+            _check(
+                name in seas,
+                f"springs.{name}",
+                name,
+                f"an SEA joint of '{self.robot}': {', '.join(sorted(seas))}",
+            )
             servo = self.servos.get(name)
             if servo is not None:
                 _check(
-                    spring.tau0_nm < servo.max_torque_nm, f"springs.{name}.tau0_nm", spring.tau0_nm,
+                    spring.tau0_nm < servo.max_torque_nm,
+                    f"springs.{name}.tau0_nm",
+                    spring.tau0_nm,
                     f"below the {servo.model}'s maximum torque {servo.max_torque_nm:.3f} N m",
-                )  # fmt: skip
+                )
 
 
 def default_config(robot: str, scenario_params: Any = None, seed: int = 0) -> Config:

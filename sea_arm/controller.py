@@ -23,7 +23,8 @@ Modes: ``sea-hybrid`` (all of the above), ``sea-pid`` (the same PID, never switc
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
+from typing import NamedTuple
 
 from .errors import SeaArmError
 
@@ -56,8 +57,7 @@ class HybridParams:
             raise ControlInputError(f"limits [{self.lower_rad}, {self.upper_rad}]: lower < upper")
 
 
-@dataclass(frozen=True)
-class HybridState:
+class HybridState(NamedTuple):
     offset_rad: float = 0.0  # modified reference minus reference
     integral_rad_s: float = 0.0
     last_error_rad: float = 0.0
@@ -65,8 +65,7 @@ class HybridState:
     time_in_mode_s: float = 0.0
 
 
-@dataclass(frozen=True)
-class HybridInputs:
+class HybridInputs(NamedTuple):
     reference_rad: float  # original arm-angle reference
     reference_velocity_rad_s: float
     arm_angle_rad: float  # measured motor + spring angle (servo angle on a rigid joint)
@@ -74,8 +73,7 @@ class HybridInputs:
     feedforward_rad: float = 0.0  # goal minus arm reference that holds the reference unloaded
 
 
-@dataclass(frozen=True)
-class HybridCommand:
+class HybridCommand(NamedTuple):
     goal_rad: float  # servo goal position
     reference_modified_rad: float
     compensating: bool
@@ -89,11 +87,10 @@ def hybrid_step(
     p: HybridParams, s: HybridState, u: HybridInputs, dt: float
 ) -> tuple[HybridCommand, HybridState]:
     """One controller period of length ``dt`` [s]."""
-    for name in ("reference_rad", "reference_velocity_rad_s", "arm_angle_rad",
-                 "tau_interaction_nm", "feedforward_rad"):  # fmt: skip
-        value = getattr(u, name)
-        if not math.isfinite(value):
-            raise ControlInputError(f"{name}={value!r}: controller inputs must be finite")
+    if not math.isfinite(u[0] + u[1] + u[2] + u[3] + u[4]):  # NaN and inf propagate in a sum
+        for name, value in zip(HybridInputs._fields, u, strict=True):
+            if not math.isfinite(value):
+                raise ControlInputError(f"{name}={value!r}: controller inputs must be finite")
     tau = u.tau_interaction_nm
     compensating = s.compensating
     if p.mode == "sea-hybrid" and s.time_in_mode_s >= p.min_dwell_s:
@@ -132,12 +129,4 @@ def hybrid_step(
         last_error = error
     goal = reference_modified + u.feedforward_rad + correction
     command = HybridCommand(goal, reference_modified, compensating)
-    state = replace(
-        s,
-        offset_rad=offset,
-        integral_rad_s=integral,
-        last_error_rad=last_error,
-        compensating=compensating,
-        time_in_mode_s=time_in_mode,
-    )
-    return command, state
+    return command, HybridState(offset, integral, last_error, compensating, time_in_mode)

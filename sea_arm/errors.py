@@ -16,7 +16,9 @@ class ConfigError(SeaArmError):
 
     def prefixed(self, prefix: str) -> ConfigError:
         """The same error with ``prefix.`` in front of its key."""
-        return ConfigError(f"{prefix}.{self.key}" if prefix else self.key, self.value, self.expected)
+        return ConfigError(
+            f"{prefix}.{self.key}" if prefix else self.key, self.value, self.expected
+        )
 
 
 class ModelError(SeaArmError):

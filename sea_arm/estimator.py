@@ -67,13 +67,15 @@ class InteractionEstimator:
             load = self.model.gravity(q_measured)
         else:
             load = None
+        deflections = q_measured.tolist()
+        loads = load.tolist() if load is not None else None
         out = {}
         for name, v in self.spring_v.items():
             spring = self.springs[name]
-            tau = -spring.torque(q_measured[v], 0.0)
+            tau = -spring.torque(deflections[v], 0.0)
             if self.cfg.inertial:
-                tau -= spring.damping_nm_s_per_rad * self.velocity[v]
-            if load is not None:
-                tau += load[v]
-            out[name] = float(tau)
+                tau -= spring.damping_nm_s_per_rad * float(self.velocity[v])
+            if loads is not None:
+                tau += loads[v]
+            out[name] = tau
         return out

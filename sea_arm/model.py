@@ -53,7 +53,9 @@ class RobotModel:
         for j in range(1, self.model.njoints):
             if self.model.joints[j].nv != 1:
                 raise ModelError(f"joint {self.model.names[j]}: only 1-DOF joints are supported")
-        self.v_index = {name: self.model.joints[self.model.getJointId(name)].idx_v for name in self.dof_names}
+        self.v_index = {
+            name: self.model.joints[self.model.getJointId(name)].idx_v for name in self.dof_names
+        }
         self.seas, self.rigid = self._read_structure()
         self.servo_joints = {s.name: s.motor for s in self.seas}
         self.servo_joints.update({name: name for name in self.rigid})
@@ -79,7 +81,8 @@ class RobotModel:
             elif name.endswith(SPRING_SUFFIX):
                 if name[: -len(SPRING_SUFFIX)] + MOTOR_SUFFIX not in names:
                     raise ModelError(
-                        f"spring joint '{name}' has no '{name[: -len(SPRING_SUFFIX)]}{MOTOR_SUFFIX}'"
+                        f"spring joint '{name}' has no "
+                        f"'{name[: -len(SPRING_SUFFIX)]}{MOTOR_SUFFIX}' partner"
                     )
             else:
                 rigid.append(name)

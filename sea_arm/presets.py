@@ -30,11 +30,15 @@ class DynamixelDatasheet:
         """Stall torque [N m] and no-load speed [rad/s] at ``supply_v`` [V], linear in between."""
         volts = self.supply_v
         if not volts[0] <= supply_v <= volts[-1]:
-            raise ValueError(f"supply {supply_v} V outside the datasheet's {volts[0]}-{volts[-1]} V")
+            raise ValueError(
+                f"supply {supply_v} V outside the datasheet's {volts[0]}-{volts[-1]} V"
+            )
         for k in range(len(volts) - 1):
             if supply_v <= volts[k + 1]:
                 w = (supply_v - volts[k]) / (volts[k + 1] - volts[k])
-                stall = self.stall_torque_nm[k] + w * (self.stall_torque_nm[k + 1] - self.stall_torque_nm[k])
+                stall = self.stall_torque_nm[k] + w * (
+                    self.stall_torque_nm[k + 1] - self.stall_torque_nm[k]
+                )
                 speed = self.no_load_speed_rad_s[k] + w * (
                     self.no_load_speed_rad_s[k + 1] - self.no_load_speed_rad_s[k]
                 )
@@ -44,18 +48,33 @@ class DynamixelDatasheet:
 
 DYNAMIXEL = {
     "MX-28": DynamixelDatasheet(
-        "MX-28", 193.0, (11.1, 12.0, 14.8), (2.3, 2.5, 3.1),
-        (50 * RPM, 55 * RPM, 67 * RPM), 0.077, 0.004,
+        "MX-28",
+        193.0,
+        (11.1, 12.0, 14.8),
+        (2.3, 2.5, 3.1),
+        (50 * RPM, 55 * RPM, 67 * RPM),
+        0.077,
+        0.004,
     ),
     "MX-64": DynamixelDatasheet(
-        "MX-64", 200.0, (11.1, 12.0, 14.8), (5.5, 6.0, 7.3),
-        (58 * RPM, 63 * RPM, 78 * RPM), 0.135, 0.012,
+        "MX-64",
+        200.0,
+        (11.1, 12.0, 14.8),
+        (5.5, 6.0, 7.3),
+        (58 * RPM, 63 * RPM, 78 * RPM),
+        0.135,
+        0.012,
     ),
     "MX-106": DynamixelDatasheet(
-        "MX-106", 225.0, (11.1, 12.0, 14.8), (8.0, 8.4, 10.0),
-        (41 * RPM, 45 * RPM, 55 * RPM), 0.153, 0.0266,
+        "MX-106",
+        225.0,
+        (11.1, 12.0, 14.8),
+        (8.0, 8.4, 10.0),
+        (41 * RPM, 45 * RPM, 55 * RPM),
+        0.153,
+        0.0266,
     ),
-}  # fmt: skip
+}
 
 TICKS_PER_REV = 4096  # MX 12-bit contactless absorbed encoder (e-manual): 0.088 deg/count
 REGISTER_FULL_SCALE = 1023  # Torque Limit and PID output full scale, protocol 1.0 (e-manual)
@@ -121,7 +140,7 @@ ROBOTS = {
             "elbow": "MX-28",
         },
         # Thresholds about 1 N at the palm for the elbow and 1.3 N for the shoulder: a person's
-        # deliberate push or a firm handshake pull exceeds them, gravity is removed by the estimator.
+        # deliberate push or a firm handshake pull exceeds them; the estimator removes gravity.
         {"shoulder_pitch": 0.5, "elbow": 0.2},
         # Shoulder: eq. 1 for the MX-64 (0.7 x 2.19 N m / 10 deg); elbow: the paper's spring.
         {"shoulder_pitch": _eq1_ks("MX-64"), "elbow": PAPER_KS_NM_PER_DEG},

@@ -17,7 +17,7 @@ Every call names its client; two robots in one client, or in two clients, do not
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pybullet as pb
@@ -32,11 +32,13 @@ from .servo import DynamixelServo
 from .spring import SpringModel
 
 LOCK_FORCE_NM = 1.0e3  # maximum torque of the constraint that locks a spring in rigid mode [N m]
-EQUILIBRIUM_ITERATIONS = 30  # fixed-point iterations for the gravity deflection of the springs
+EQUILIBRIUM_ITERATIONS = 30  # fixed-point iterations for the springs' gravity deflection, cold
+# Per controller period, warm-started from the last period: each iteration shrinks the error by
+# about max |dg/dtheta_s| / Ks (< 0.15 on the arm), and the reference moves little in 10 ms.
+FEEDFORWARD_ITERATIONS = 1
 
 
-@dataclass
-class JointReading:
+class JointReading(NamedTuple):
     """One controller period's measurements of one servo joint [rad, N m]."""
 
     motor_rad: float
@@ -70,7 +72,9 @@ class SeaRobot:
         self.client_id, self.body_id, self.model, self.config = client_id, body_id, model, config
         self.rng = rng if rng is not None else np.random.default_rng(config.seed)
         self.dt_physics = 1.0 / config.physics.rate_hz
-        self.control_period_steps = max(1, round(config.physics.rate_hz / config.controller.rate_hz))
+        self.control_period_steps = max(
+            1, round(config.physics.rate_hz / config.controller.rate_hz)
+        )
         self.dt_control = self.control_period_steps * self.dt_physics
         self.mode = config.controller.mode
         self.held_joints = tuple(held_joints)
@@ -81,12 +85,16 @@ class SeaRobot:
         self.joint_map = PyBulletJointMap(pb, body_id, client_id)
         missing = set(model.dof_names) - set(self.joint_map.movable)
         if missing:
-            raise ModelError(f"PyBullet body lacks joints {sorted(missing)} of {model.urdf_path.name}")
+            raise ModelError(
+                f"PyBullet body lacks joints {sorted(missing)} of {model.urdf_path.name}"
+            )
         self.sea_names = [sea.name for sea in model.seas]
         self.servo_names = list(model.servo_joints)
         for name in self.servo_names:
             if name not in config.servos:
-                raise ConfigError(f"servos.{name}", None, "a [servos.NAME] table for every servo joint")
+                raise ConfigError(
+                    f"servos.{name}", None, "a [servos.NAME] table for every servo joint"
+                )
         for name in self.sea_names:
             if name not in config.springs:
                 raise ConfigError(f"springs.{name}", None, "a [springs.NAME] table for every SEA")
@@ -96,17 +104,24 @@ class SeaRobot:
         self.servos: dict[str, DynamixelServo] = {}
         for name, joint in model.servo_joints.items():
             lower, upper = model.position_limits[joint]
-            self.servos[name] = DynamixelServo(config.servos[name], lower, upper, quantised)
+            self.servos[name] = DynamixelServo(
+                config.servos[name], lower, upper, quantised, self.dt_physics
+            )
 
         ideal = config.sensors.ideal
         noise = 0.0 if ideal else math.radians(config.sensors.noise_std_deg)
-        servo_res = None if (ideal or not config.sensors.servo_quantisation) else SERVO_RESOLUTION_RAD
+        servo_res = (
+            None if (ideal or not config.sensors.servo_quantisation) else SERVO_RESOLUTION_RAD
+        )
         spring_res = None if ideal else math.radians(config.sensors.encoder_resolution_deg)
         self.servo_sensor = AngleSensor(servo_res, noise, self.rng)
         self.spring_sensor = AngleSensor(spring_res, noise, self.rng)
-        self.estimator = InteractionEstimator(model, self.springs, config.estimator, self.dt_control)
+        self.estimator = InteractionEstimator(
+            model, self.springs, config.estimator, self.dt_control
+        )
 
         self._build_slots()
+        self._held_slots = [self.servo_names.index(n) for n in self.held_joints]
         self._build_controllers()
         self._configure_pybullet()
         self.step_count = 0
@@ -120,21 +135,52 @@ class SeaRobot:
         """Index lists for the per-step loop: PyBullet joint index per torque-controlled dof."""
         model = self.model
         self.locked_springs = self.mode == "rigid"
-        torque_joints = [s.motor for s in model.seas] + list(model.rigid)
-        if not self.locked_springs:
-            torque_joints += [s.spring for s in model.seas]
+        springs = {s.spring for s in model.seas}
+        torque_joints = [n for n in model.dof_names if not (self.locked_springs and n in springs)]
         self._torque_names = torque_joints
         self._torque_indices = self.joint_map.indices(torque_joints)
         self._forces = [0.0] * len(torque_joints)
         slot = {name: k for k, name in enumerate(torque_joints)}
-        self._servo_slots = [(slot[model.servo_joints[n]], self.servos[n]) for n in self.servo_names]
+        self._servo_slots = [
+            (slot[model.servo_joints[n]], self.servos[n]) for n in self.servo_names
+        ]
         self._spring_slots = (
             []
             if self.locked_springs
             else [(slot[s.spring], self.springs[s.name]) for s in model.seas]
         )
+        torque_fns = [None] * len(torque_joints)
+        for k, actuator in self._spring_slots + self._servo_slots:
+            torque_fns[k] = actuator.torque
+        self._torque_fns = torque_fns  # (position, velocity) -> torque, in _torque_indices order
         self._all_indices = self.joint_map.indices(model.dof_names)
+        self._states_shared = self._all_indices == self._torque_indices
+        self._fresh_states = None
         self._q_slot = [model.v_index[name] for name in model.dof_names]
+        assert [model.v_index[n] for n in model.dof_names] == list(range(len(model.dof_names)))
+        self._is_spring = [n.endswith("_spring") for n in model.dof_names]
+        self._sea_v = [
+            (s.name, model.v_index[s.motor], model.v_index[s.spring]) for s in model.seas
+        ]
+        self._rigid_v = [(n, model.v_index[n]) for n in model.rigid]
+        # feedforward tables, in servo_names order
+        slot_of = {n: k for k, n in enumerate(self.servo_names)}
+        self._ff_q = [0.0] * model.model.nq
+        self._ff_servo = [
+            (model.v_index[model.servo_joints[n]], self.servos[n].stiffness_nm_per_rad)
+            for n in self.servo_names
+        ]
+        self._ff_rigid = [(slot_of[n], model.v_index[n]) for n in model.rigid]
+        self._ff_seas = [
+            (
+                slot_of[s.name],
+                model.v_index[s.motor],
+                model.v_index[s.spring],
+                self.springs[s.name].stiffness_nm_per_rad,
+            )
+            for s in model.seas
+        ]
+        self._ff_deflection = [0.0] * len(model.seas)
 
     def _build_controllers(self) -> None:
         cfg = self.config.controller
@@ -151,7 +197,9 @@ class SeaRobot:
                 tau0_nm=self.config.springs[name].tau0_nm if is_sea else 1.0,
                 lower_rad=lower,
                 upper_rad=upper,
-                spring_stiffness_nm_per_rad=self.springs[name].stiffness_nm_per_rad if is_sea else None,
+                spring_stiffness_nm_per_rad=self.springs[name].stiffness_nm_per_rad
+                if is_sea
+                else None,
                 mode=mode,
                 kp=cfg.kp,
                 ki_per_s=cfg.ki_per_s,
@@ -168,17 +216,32 @@ class SeaRobot:
     def _configure_pybullet(self) -> None:
         cid, body = self.client_id, self.body_id
         for j in range(-1, pb.getNumJoints(body, physicsClientId=cid)):
-            pb.changeDynamics(body, j, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0,
-                              physicsClientId=cid)  # fmt: skip
+            pb.changeDynamics(
+                body,
+                j,
+                linearDamping=0.0,
+                angularDamping=0.0,
+                jointDamping=0.0,
+                physicsClientId=cid,
+            )
         # Disable PyBullet's default velocity motors: torque control only.
-        pb.setJointMotorControlArray(body, self._all_indices, pb.VELOCITY_CONTROL,
-                                     forces=[0.0] * len(self._all_indices), physicsClientId=cid)  # fmt: skip
+        pb.setJointMotorControlArray(
+            body,
+            self._all_indices,
+            pb.VELOCITY_CONTROL,
+            forces=[0.0] * len(self._all_indices),
+            physicsClientId=cid,
+        )
         if self.locked_springs:
             springs = self.joint_map.indices([s.spring for s in self.model.seas])
             pb.setJointMotorControlArray(
-                body, springs, pb.POSITION_CONTROL, targetPositions=[0.0] * len(springs),
-                forces=[LOCK_FORCE_NM] * len(springs), physicsClientId=cid,
-            )  # fmt: skip
+                body,
+                springs,
+                pb.POSITION_CONTROL,
+                targetPositions=[0.0] * len(springs),
+                forces=[LOCK_FORCE_NM] * len(springs),
+                physicsClientId=cid,
+            )
 
     # --- state -----------------------------------------------------------------------------------
 
@@ -204,34 +267,44 @@ class SeaRobot:
     def equilibrium(self, arm_angles: dict[str, float]) -> dict[str, float]:
         """URDF joint angles [rad] at which the springs hold gravity with the arm at ``arm_angles``.
 
-        Solves :math:`K_s\\theta_s = -g_s(q)` by fixed-point iteration (rigid mode: no deflection).
+        Solves :math:`K_s\\theta_s = -g_s(q)` by fixed-point iteration from zero deflection
+        (rigid mode: no deflection).
         """
-        positions = {name: 0.0 for name in self.model.dof_names}
-        for name in self.model.rigid:
-            positions[name] = arm_angles.get(name, 0.0)
-        for sea in self.model.seas:
-            positions[sea.motor] = arm_angles.get(sea.name, 0.0)
-        if self.locked_springs:
-            return positions
-        for _ in range(EQUILIBRIUM_ITERATIONS):
-            gravity = self.model.gravity(self.model.q_from_dict(positions))
-            for sea in self.model.seas:
-                deflection = -gravity[self.model.v_index[sea.spring]] / self.springs[sea.name].stiffness_nm_per_rad
-                positions[sea.spring] = deflection
-                positions[sea.motor] = arm_angles.get(sea.name, 0.0) - deflection
-        return positions
+        self._ff_deflection = [0.0] * len(self.model.seas)
+        return self.feedforward(arm_angles, EQUILIBRIUM_ITERATIONS)[1]
 
-    def feedforward(self, arm_angles: dict[str, float]) -> tuple[dict[str, float], dict[str, float]]:
+    def feedforward(
+        self, arm_angles: dict[str, float], iterations: int = EQUILIBRIUM_ITERATIONS
+    ) -> tuple[dict[str, float], dict[str, float]]:
         """Goal minus arm angle that holds ``arm_angles`` against gravity, per servo [rad], and the
         static equilibrium joint angles. Includes the spring's and the servo's gravity sag."""
-        positions = self.equilibrium(arm_angles)
-        gravity = self.model.gravity(self.model.q_from_dict(positions))
-        out = {}
-        for name in self.servo_names:
-            joint = self.model.servo_joints[name]
-            sag = self.servos[name].static_error_rad(gravity[self.model.v_index[joint]])
-            out[name] = positions[joint] - arm_angles.get(name, 0.0) + sag
-        return out, positions
+        refs = [arm_angles.get(name, 0.0) for name in self.servo_names]
+        ff = self._feedforward(refs, iterations)
+        positions = dict(zip(self.model.dof_names, self._ff_q, strict=True))
+        return dict(zip(self.servo_names, ff, strict=True)), positions
+
+    def _feedforward(self, refs: list[float], iterations: int) -> list[float]:
+        """List form of :meth:`feedforward` (``refs`` in ``servo_names`` order), warm-started
+        from the previous solution; one gravity evaluation per iteration."""
+        q = self._ff_q
+        deflection = self._ff_deflection
+        locked = self.locked_springs
+        for _ in range(max(1, iterations)):
+            for slot, v in self._ff_rigid:
+                q[v] = refs[slot]
+            for i, (slot, motor_v, spring_v, _) in enumerate(self._ff_seas):
+                q[motor_v] = refs[slot] - deflection[i]
+                q[spring_v] = deflection[i]
+            gravity = self.model.gravity(np.array(q)).tolist()
+            if not locked:
+                for i, (_, _, spring_v, ks) in enumerate(self._ff_seas):
+                    deflection[i] = -gravity[spring_v] / ks
+        for i, (slot, motor_v, spring_v, _) in enumerate(self._ff_seas):
+            q[motor_v] = refs[slot] - deflection[i]
+            q[spring_v] = deflection[i]
+        return [
+            q[v] - refs[k] + gravity[v] / k_servo for k, (v, k_servo) in enumerate(self._ff_servo)
+        ]
 
     def reset(self, arm_angles: dict[str, float]) -> None:
         """Put the arm at rest at ``arm_angles`` {servo name: rad}, springs at their gravity
@@ -240,7 +313,9 @@ class SeaRobot:
         gravity = self.model.gravity(self.model.q_from_dict(positions))
         cid, body = self.client_id, self.body_id
         for name, value in positions.items():
-            pb.resetJointState(body, self.joint_map.joint_index[name], value, 0.0, physicsClientId=cid)
+            pb.resetJointState(
+                body, self.joint_map.joint_index[name], value, 0.0, physicsClientId=cid
+            )
         for name in self.servo_names:
             joint = self.model.servo_joints[name]
             servo = self.servos[name]
@@ -249,7 +324,9 @@ class SeaRobot:
             servo.last_error = 0.0
             # the motor sits where the P loop balances its load
             motor = goal - servo.static_error_rad(gravity[self.model.v_index[joint]])
-            pb.resetJointState(body, self.joint_map.joint_index[joint], motor, 0.0, physicsClientId=cid)
+            pb.resetJointState(
+                body, self.joint_map.joint_index[joint], motor, 0.0, physicsClientId=cid
+            )
         self.controller_states = {name: HybridState() for name in self.servo_names}
         self.hold_angles = dict(arm_angles)
         self.last_commands = {}
@@ -257,28 +334,30 @@ class SeaRobot:
         self.estimator.reset()
         self.measure()
 
-    # --- the loop ----------------------------------------------------------------------------------
+    # --- the loop --------------------------------------------------------------------------------
 
     def measure(self) -> dict[str, JointReading]:
         """Read the sensors and estimate the interaction torques (a controller-period operation)."""
         states = pb.getJointStates(self.body_id, self._all_indices, physicsClientId=self.client_id)
-        measured = {}
-        for name, st in zip(self.model.dof_names, states, strict=True):
-            sensor = self.spring_sensor if name.endswith("_spring") else self.servo_sensor
-            measured[name] = sensor.read(st[0])
-        q = np.zeros(self.model.model.nq)
-        for name, value in measured.items():
-            q[self.model.v_index[name]] = value
-        tau = self.estimator.estimate(q)
+        self._fresh_states = states if self._states_shared else None
+        servo_read, spring_read = self.servo_sensor.read, self.spring_sensor.read
+        # dof_names is Pinocchio's order, so the readings are the configuration vector itself
+        values = [
+            spring_read(st[0]) if is_spring else servo_read(st[0])
+            for is_spring, st in zip(self._is_spring, states, strict=False)
+        ]
+        tau = self.estimator.estimate(np.array(values))
         readings = {}
-        for sea in self.model.seas:
-            readings[sea.name] = JointReading(measured[sea.motor], measured[sea.spring], tau[sea.name])
-        for name in self.model.rigid:
-            readings[name] = JointReading(measured[name], 0.0, 0.0)
+        for sea, motor_v, spring_v in self._sea_v:
+            readings[sea] = JointReading(values[motor_v], values[spring_v], tau[sea])
+        for name, v in self._rigid_v:
+            readings[name] = JointReading(values[v], 0.0, 0.0)
         self.last_readings, self.last_tau_interaction = readings, tau
         return readings
 
-    def control(self, references: dict[str, float], velocities: dict[str, float] | None = None) -> None:
+    def control(
+        self, references: dict[str, float], velocities: dict[str, float] | None = None
+    ) -> None:
         """One controller period: sensors, estimator, hybrid controllers, servo goals.
 
         Args:
@@ -287,45 +366,57 @@ class SeaRobot:
             velocities: reference velocities [rad/s] for the servo-lag feedforward.
         """
         cfg = self.config.controller
-        refs = {n: references.get(n, self.hold_angles.get(n, 0.0)) for n in self.servo_names}
-        vels = {n: (velocities or {}).get(n, 0.0) for n in self.servo_names}
-        for name in self.held_joints:
-            refs[name], vels[name] = self.hold_angles.get(name, 0.0), 0.0
+        hold = self.hold_angles
+        velocities = velocities or {}
+        refs = [references.get(n, hold.get(n, 0.0)) for n in self.servo_names]
+        vels = [velocities.get(n, 0.0) for n in self.servo_names]
+        for k in self._held_slots:
+            refs[k], vels[k] = hold.get(self.servo_names[k], 0.0), 0.0
         readings = self.measure()
-        ff = self.feedforward(refs)[0] if cfg.gravity_feedforward else dict.fromkeys(refs, 0.0)
-        for name in self.servo_names:
+        if cfg.gravity_feedforward:
+            ff = self._feedforward(refs, FEEDFORWARD_ITERATIONS)
+        else:
+            ff = [0.0] * len(refs)
+        lead_on = cfg.velocity_feedforward
+        dt = self.dt_control
+        for k, name in enumerate(self.servo_names):
             servo = self.servos[name]
-            lead = vels[name] * servo.time_constant_s if cfg.velocity_feedforward else 0.0
             reading = readings[name]
             inputs = HybridInputs(
-                reference_rad=refs[name],
-                reference_velocity_rad_s=vels[name],
-                arm_angle_rad=reading.motor_rad + reading.spring_rad,
-                tau_interaction_nm=reading.tau_interaction_nm,
-                feedforward_rad=ff[name] + lead,
+                refs[k],
+                vels[k],
+                reading.motor_rad + reading.spring_rad,
+                reading.tau_interaction_nm,
+                ff[k] + (vels[k] * servo.time_constant_s if lead_on else 0.0),
             )
             command, self.controller_states[name] = hybrid_step(
-                self.controller_params[name], self.controller_states[name], inputs, self.dt_control
+                self.controller_params[name], self.controller_states[name], inputs, dt
             )
             servo.set_goal(command.goal_rad)
             self.last_commands[name] = command
 
     def apply_actuators(self) -> None:
         """Spring and servo torques for the next physics step (PyBullet clears them after it)."""
-        states = pb.getJointStates(self.body_id, self._torque_indices, physicsClientId=self.client_id)
-        forces = self._forces
-        dt = self.dt_physics
-        for k, spring in self._spring_slots:
-            st = states[k]
-            forces[k] = spring.torque(st[0], st[1])
-        for k, servo in self._servo_slots:
-            st = states[k]
-            forces[k] = servo.torque(st[0], st[1], dt)
-        pb.setJointMotorControlArray(self.body_id, self._torque_indices, pb.TORQUE_CONTROL,
-                                     forces=forces, physicsClientId=self.client_id)  # fmt: skip
+        states = self._fresh_states  # the controller's reading of this same instant, if any
+        if states is None:
+            states = pb.getJointStates(
+                self.body_id, self._torque_indices, physicsClientId=self.client_id
+            )
+        self._fresh_states = None
+        self._forces = forces = [
+            torque(st[0], st[1]) for torque, st in zip(self._torque_fns, states, strict=False)
+        ]
+        pb.setJointMotorControlArray(
+            self.body_id,
+            self._torque_indices,
+            pb.TORQUE_CONTROL,
+            forces=forces,
+            physicsClientId=self.client_id,
+        )
 
-    def step(self, references: dict[str, float] | None = None,
-             velocities: dict[str, float] | None = None) -> bool:  # fmt: skip
+    def step(
+        self, references: dict[str, float] | None = None, velocities: dict[str, float] | None = None
+    ) -> bool:
         """Call before each ``stepSimulation``: runs the controllers when a controller period
         starts (returns True then) and applies the actuator torques."""
         tick = self.step_count % self.control_period_steps == 0

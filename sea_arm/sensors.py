@@ -15,12 +15,20 @@ def quantise(angle_rad: float, resolution_rad: float) -> float:
 class AngleSensor:
     """An encoder with a resolution [rad] (``None``: continuous) and Gaussian noise [rad]."""
 
-    def __init__(self, resolution_rad: float | None, noise_std_rad: float, rng: np.random.Generator):
+    def __init__(
+        self, resolution_rad: float | None, noise_std_rad: float, rng: np.random.Generator
+    ):
         self.resolution_rad = resolution_rad
         self.noise_std_rad = noise_std_rad
         self.rng = rng
+        if noise_std_rad == 0.0:  # fast paths for the controller loop
+            if resolution_rad is None:
+                self.read = float
+            else:
+                self.read = lambda angle_rad: round(angle_rad / resolution_rad) * resolution_rad
 
     def read(self, angle_rad: float) -> float:
+        """The reading of ``angle_rad`` [rad]."""
         if self.noise_std_rad > 0.0:
             angle_rad += float(self.rng.normal(0.0, self.noise_std_rad))
         if self.resolution_rad is not None:

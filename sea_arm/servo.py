@@ -5,8 +5,10 @@ Per physics step, from the goal position (ticks) and the present position:
 .. math::
 
     e &= g - p \\quad [\\text{ticks}] \\\\
-    d &= \\mathrm{clip}\\big((K_p e + K_i \\textstyle\\int e\\,dt + K_d \\dot e) / 1023,\\ -1, 1\\big) \\\\
-    \\tau &= \\mathrm{clip}\\big(\\tau_{stall}\\,(d - \\omega/\\omega_0),\\ \\pm \\tau_{stall} L/1023\\big)
+    d &= \\mathrm{clip}\\big((K_p e + K_i \\textstyle\\int e\\,dt + K_d \\dot e)
+         / 1023,\\ -1, 1\\big) \\\\
+    \\tau &= \\mathrm{clip}\\big(\\tau_{stall}\\,(d - \\omega/\\omega_0),
+         \\ \\pm \\tau_{stall} L/1023\\big)
 
 with the protocol 1.0 gains :math:`K_p = P/8`, :math:`K_i = I\\cdot1000/2048` [1/s],
 :math:`K_d = D\\cdot4/1000` [s] (ROBOTIS e-manual), the duty :math:`d` normalised by the register
@@ -32,13 +34,33 @@ class DynamixelServo:
     """One servo's internal position loop and motor; state: the PID integral and last error."""
 
     __slots__ = (
-        "model", "stall_torque_nm", "no_load_speed_rad_s", "max_torque_nm", "kp", "ki", "kd",
-        "lower_rad", "upper_rad", "quantised", "goal_ticks", "integral", "last_error",
-    )  # fmt: skip
+        "model",
+        "stall_torque_nm",
+        "no_load_speed_rad_s",
+        "max_torque_nm",
+        "kp",
+        "ki",
+        "kd",
+        "lower_rad",
+        "upper_rad",
+        "quantised",
+        "goal_ticks",
+        "integral",
+        "last_error",
+        "stiffness_nm_per_rad",
+        "time_constant_s",
+        "dt_s",
+    )
 
-    def __init__(self, cfg: ServoConfig, lower_rad: float, upper_rad: float, quantised: bool):
+    def __init__(
+        self, cfg: ServoConfig, lower_rad: float, upper_rad: float, quantised: bool, dt_s: float
+    ):
+        """``dt_s``: period of the internal loop, the physics step [s]."""
         self.model = cfg.model
-        self.stall_torque_nm, self.no_load_speed_rad_s = DYNAMIXEL[cfg.model].at_supply(cfg.supply_v)
+        self.dt_s = dt_s
+        self.stall_torque_nm, self.no_load_speed_rad_s = DYNAMIXEL[cfg.model].at_supply(
+            cfg.supply_v
+        )
         self.max_torque_nm = self.stall_torque_nm * cfg.torque_limit / REGISTER_FULL_SCALE
         self.kp = cfg.p_gain / 8.0
         self.ki = cfg.i_gain * 1000.0 / 2048.0
@@ -48,16 +70,11 @@ class DynamixelServo:
         self.goal_ticks = 0.0
         self.integral = 0.0
         self.last_error = 0.0
-
-    @property
-    def stiffness_nm_per_rad(self) -> float:
-        """Small-error holding stiffness of the P loop [N m/rad]."""
-        return self.stall_torque_nm * self.kp * TICKS_PER_RAD / REGISTER_FULL_SCALE
-
-    @property
-    def time_constant_s(self) -> float:
-        """First-order time constant of the unloaded P loop, 1 / (omega_0 K_p') [s]."""
-        return 1.0 / (self.no_load_speed_rad_s * self.kp * TICKS_PER_RAD / REGISTER_FULL_SCALE)
+        duty_per_rad = self.kp * TICKS_PER_RAD / REGISTER_FULL_SCALE
+        # small-error holding stiffness of the P loop [N m/rad]
+        self.stiffness_nm_per_rad = self.stall_torque_nm * duty_per_rad
+        # first-order time constant of the unloaded P loop, 1 / (omega_0 K_p') [s]
+        self.time_constant_s = 1.0 / (self.no_load_speed_rad_s * duty_per_rad)
 
     def to_ticks(self, angle_rad: float) -> float:
         ticks = angle_rad * TICKS_PER_RAD
@@ -74,15 +91,17 @@ class DynamixelServo:
         self.integral = 0.0
         self.last_error = 0.0
 
-    def torque(self, position_rad: float, velocity_rad_s: float, dt: float) -> float:
-        """Output torque [N m] at the present position [rad] and speed [rad/s]."""
-        error = self.goal_ticks - self.to_ticks(position_rad)
+    def torque(self, position_rad: float, velocity_rad_s: float) -> float:
+        """Output torque [N m] over the next ``dt_s`` at the present position [rad] and speed
+        [rad/s]."""
+        ticks = position_rad * TICKS_PER_RAD
+        error = self.goal_ticks - (round(ticks) if self.quantised else ticks)
         pid = self.kp * error
         if self.ki:
-            self.integral += error * dt
+            self.integral += error * self.dt_s
             pid += self.ki * self.integral
         if self.kd:
-            pid += self.kd * (error - self.last_error) / dt
+            pid += self.kd * (error - self.last_error) / self.dt_s
         self.last_error = error
         duty = pid / REGISTER_FULL_SCALE
         duty = 1.0 if duty > 1.0 else (-1.0 if duty < -1.0 else duty)

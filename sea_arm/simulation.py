@@ -46,8 +46,12 @@ class PointForce(ExternalLoad):
             return
         link = sim.robot.joint_map.link_index[self.link]
         cid = sim.client_id
-        position = pb.getLinkState(sim.body_id, link, computeForwardKinematics=True, physicsClientId=cid)[4]
-        pb.applyExternalForce(sim.body_id, link, force, position, pb.WORLD_FRAME, physicsClientId=cid)
+        position = pb.getLinkState(
+            sim.body_id, link, computeForwardKinematics=True, physicsClientId=cid
+        )[4]
+        pb.applyExternalForce(
+            sim.body_id, link, force, position, pb.WORLD_FRAME, physicsClientId=cid
+        )
 
 
 @dataclass
@@ -105,9 +109,13 @@ class Recorder:
             reading = robot.last_readings[name]
             self.add(f"{name}.arm_rad", arm[name])
             self.add(f"{name}.motor_rad", positions[robot.model.servo_joints[name]])
-            self.add(f"{name}.reference_rad", references.get(name, robot.hold_angles.get(name, 0.0)))
-            self.add(f"{name}.reference_modified_rad",
-                     command.reference_modified_rad if command else math.nan)  # fmt: skip
+            self.add(
+                f"{name}.reference_rad", references.get(name, robot.hold_angles.get(name, 0.0))
+            )
+            self.add(
+                f"{name}.reference_modified_rad",
+                command.reference_modified_rad if command else math.nan,
+            )
             self.add(f"{name}.goal_rad", command.goal_rad if command else math.nan)
             self.add(f"{name}.mode", float(command.compensating) if command else 0.0)
             self.add(f"{name}.servo_torque_nm", torques[name])
@@ -133,11 +141,19 @@ class Simulation:
         pb.setGravity(0.0, 0.0, -config.physics.gravity_m_per_s2, physicsClientId=cid)
         pb.setTimeStep(1.0 / config.physics.rate_hz, physicsClientId=cid)
         self.body_id = pb.loadURDF(
-            str(preset.urdf), useFixedBase=True, flags=pb.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid
+            str(preset.urdf),
+            useFixedBase=True,
+            flags=pb.URDF_USE_INERTIA_FROM_FILE,
+            physicsClientId=cid,
         )
         self.model = RobotModel(preset.urdf)
         self.robot = SeaRobot(
-            cid, self.body_id, self.model, config, np.random.default_rng(config.seed), tuple(held_joints)
+            cid,
+            self.body_id,
+            self.model,
+            config,
+            np.random.default_rng(config.seed),
+            tuple(held_joints),
         )
         self.loads: list[ExternalLoad] = []
         self.time_s = 0.0

@@ -86,7 +86,8 @@ class UrdfWriter:
         out.append(f'      <origin xyz="{_vec(com)}" rpy="0 0 0"/>')
         out.append(f'      <mass value="{_f(mass)}"/>')
         out.append(
-            f'      <inertia ixx="{_f(ixx)}" ixy="0" ixz="0" iyy="{_f(iyy)}" iyz="0" izz="{_f(izz)}"/>'
+            f'      <inertia ixx="{_f(ixx)}" ixy="0" ixz="0" '
+            f'iyy="{_f(iyy)}" iyz="0" izz="{_f(izz)}"/>'
         )
         out.append("    </inertial>")
         for tag, items in (("visual", visuals), ("collision", collisions)):
@@ -233,9 +234,15 @@ def arm() -> str:
         collisions=[(box(0.16, 0.26, 0.45), (0, 0, 0.80), (0, 0, 0))],
     )
     add_sea(
-        u, "shoulder_pitch", "torso", "shoulder_link", (0, -0.16, 1.0), (0, -1, 0),
-        (-45, 170), "MX-64",
-    )  # fmt: skip
+        u,
+        "shoulder_pitch",
+        "torso",
+        "shoulder_link",
+        (0, -0.16, 1.0),
+        (0, -1, 0),
+        (-45, 170),
+        "MX-64",
+    )
     # Shoulder bracket carrying the shoulder-roll MX-64 body (135 g) and a 30 g printed bracket.
     u.link(
         "shoulder_link",
@@ -245,9 +252,16 @@ def arm() -> str:
         visuals=[(box(0.05, 0.04, 0.06), (0, -0.03, -0.02), (0, 0, 0), "servo")],
     )
     add_rigid(
-        u, "shoulder_roll", "shoulder_link", "upper_arm_link", (0, -0.04, -0.03), (-1, 0, 0),
-        (-10, 100), "MX-64", ROT_X,
-    )  # fmt: skip
+        u,
+        "shoulder_roll",
+        "shoulder_link",
+        "upper_arm_link",
+        (0, -0.04, -0.03),
+        (-1, 0, 0),
+        (-10, 100),
+        "MX-64",
+        ROT_X,
+    )
     # Upper-arm top: 50 g printed bracket + the upper-arm-yaw MX-28 body (77 g).
     u.link(
         "upper_arm_link",
@@ -257,9 +271,16 @@ def arm() -> str:
         visuals=[(box(0.045, 0.04, 0.06), (0, 0, -0.035), (0, 0, 0), "servo")],
     )
     add_rigid(
-        u, "upper_arm_yaw", "upper_arm_link", "upper_arm_lower_link", (0, 0, -0.06), (0, 0, 1),
-        (-90, 90), "MX-28", (0, 0, 0),
-    )  # fmt: skip
+        u,
+        "upper_arm_yaw",
+        "upper_arm_link",
+        "upper_arm_lower_link",
+        (0, 0, -0.06),
+        (0, 0, 1),
+        (-90, 90),
+        "MX-28",
+        (0, 0, 0),
+    )
     # Upper-arm tube 0.15 m (100 g printed) with the elbow MX-28 body (77 g) at its lower end.
     tube_mass, servo_mass, tube_len = 0.100, 0.077, 0.15
     tube = cylinder_inertia(tube_mass, 0.025, tube_len, "z")
@@ -269,17 +290,27 @@ def arm() -> str:
         tube_mass + servo_mass,
         (0, 0, com_z),
         (
-            tube[0] + tube_mass * (tube_len / 2 + com_z) ** 2 + servo_mass * (tube_len + com_z) ** 2,
-            tube[1] + tube_mass * (tube_len / 2 + com_z) ** 2 + servo_mass * (tube_len + com_z) ** 2,
+            tube[0]
+            + tube_mass * (tube_len / 2 + com_z) ** 2
+            + servo_mass * (tube_len + com_z) ** 2,
+            tube[1]
+            + tube_mass * (tube_len / 2 + com_z) ** 2
+            + servo_mass * (tube_len + com_z) ** 2,
             tube[2],
         ),
         visuals=[(cylinder(0.025, tube_len), (0, 0, -tube_len / 2), (0, 0, 0), "printed")],
         collisions=[(cylinder(0.025, tube_len), (0, 0, -tube_len / 2), (0, 0, 0))],
     )
     add_sea(
-        u, "elbow", "upper_arm_lower_link", "forearm_link", (0, 0, -tube_len), (0, -1, 0),
-        (-5, 140), "MX-28",
-    )  # fmt: skip
+        u,
+        "elbow",
+        "upper_arm_lower_link",
+        "forearm_link",
+        (0, 0, -tube_len),
+        (0, -1, 0),
+        (-5, 140),
+        "MX-28",
+    )
     # Forearm tube 0.18 m, 120 g printed.
     fore_len = 0.18
     u.link(

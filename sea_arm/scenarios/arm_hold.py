@@ -39,11 +39,21 @@ class ArmHoldParams:
         _check(self.poses >= 1, "poses", self.poses, "an integer >= 1")
         for name in ("move_s", "settle_s", "measure_s"):
             _check(getattr(self, name) > 0, name, getattr(self, name), "must be > 0")
-        _check(self.measure_s <= self.settle_s + self.move_s, "measure_s", self.measure_s,
-               "at most move_s + settle_s")  # fmt: skip
-        _check(0 < self.max_gravity_deflection_fraction <= 1, "max_gravity_deflection_fraction",
-               self.max_gravity_deflection_fraction, "in (0, 1]")  # fmt: skip
-        _check(self.joint_margin_deg >= 0, "joint_margin_deg", self.joint_margin_deg, "must be >= 0")
+        _check(
+            self.measure_s <= self.settle_s + self.move_s,
+            "measure_s",
+            self.measure_s,
+            "at most move_s + settle_s",
+        )
+        _check(
+            0 < self.max_gravity_deflection_fraction <= 1,
+            "max_gravity_deflection_fraction",
+            self.max_gravity_deflection_fraction,
+            "in (0, 1]",
+        )
+        _check(
+            self.joint_margin_deg >= 0, "joint_margin_deg", self.joint_margin_deg, "must be >= 0"
+        )
 
 
 def sample_poses(sim: Simulation, params: ArmHoldParams, rng: np.random.Generator) -> list[dict]:
@@ -106,24 +116,32 @@ def run(config: Config, progress=None) -> ScenarioResult:
             sim.loads.append(PointForce(hand_frame, lambda t: force))
         moves, previous = [], start
         for pose in poses:
-            moves.append((pose, move_duration(robot, previous, pose, params.move_s),
-                          params.settle_s + params.measure_s))  # fmt: skip
+            moves.append(
+                (
+                    pose,
+                    move_duration(robot, previous, pose, params.move_s),
+                    params.settle_s + params.measure_s,
+                )
+            )
             previous = pose
         trajectory = WaypointTrajectory(start, moves)
         windows = [
-            (seg.start_s + seg.duration_s + params.settle_s,
-             seg.start_s + seg.duration_s + params.settle_s + params.measure_s)
+            (
+                seg.start_s + seg.duration_s + params.settle_s,
+                seg.start_s + seg.duration_s + params.settle_s + params.measure_s,
+            )
             for seg in trajectory.segments
-        ]  # fmt: skip
+        ]
         seas = list(robot.springs)
         peak_tau = dict.fromkeys(seas, 0.0)
         peak_spring = dict.fromkeys(seas, 0.0)
         peak_error = dict.fromkeys(seas, 0.0)
+        peak_expected = dict.fromkeys(seas, 0.0)
         per_pose = [{"tau_interaction_nm": dict.fromkeys(seas, 0.0)} for _ in poses]
 
         def on_tick(s: Simulation) -> None:
             t = s.time_s - s.dt  # the instant the controller measured
-            for k, (begin, end) in enumerate(windows):
+            for k, (begin, end) in enumerate(windows):  # noqa: B007 (k is used after the loop)
                 if begin <= t < end:
                     break
             else:
@@ -143,6 +161,7 @@ def run(config: Config, progress=None) -> ScenarioResult:
                 if expected is not None:
                     v = model.v_index[f"{name}_spring"]
                     peak_error[name] = max(peak_error[name], abs(tau - expected[v]))
+                    peak_expected[name] = max(peak_expected[name], abs(expected[v]))
 
         recorder = Recorder()
         total = trajectory.duration_s
@@ -160,13 +179,15 @@ def run(config: Config, progress=None) -> ScenarioResult:
         "max_abs_tau_interaction_nm": peak_tau,
         "max_abs_spring_torque_nm": peak_spring,
         "encoder_count_torque_nm": {
-            n: robot.springs[n].stiffness_nm_per_rad * math.radians(config.sensors.encoder_resolution_deg)
+            n: robot.springs[n].stiffness_nm_per_rad
+            * math.radians(config.sensors.encoder_resolution_deg)
             for n in seas
         },
     }
     if probing:
         metrics["hand_force_n"] = list(force)
         metrics["max_abs_tau_interaction_error_nm"] = peak_error
+        metrics["max_abs_jt_f_nm"] = peak_expected
     return ScenarioResult(metrics, recorder.arrays())
 
 

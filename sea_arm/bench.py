@@ -1,0 +1,75 @@
+"""``sea-arm bench``: the cost of the closed loop against PyBullet's own step, side by side.
+
+Both loops run on the arm URDF at the configured physics rate (1 kHz by default), in one process,
+interleaved repeat by repeat so that machine noise hits both alike; the figures are medians.
+
+- ``raw_step_us``: ``stepSimulation`` alone (springs and servos off, default motors disabled);
+- ``full_step_us``: sensors, springs, servos, estimator and controllers (at their own rate) plus
+  ``stepSimulation``: what every scenario pays per physics step;
+- ``overhead_ratio`` = full / raw;
+- ``realtime_factor`` = simulated time / wall time of the full loop.
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+import time
+
+import pybullet as pb
+
+from .config import default_config
+from .simulation import Simulation
+
+POSE = {
+    "shoulder_pitch": math.radians(40),
+    "shoulder_roll": math.radians(20),
+    "upper_arm_yaw": math.radians(10),
+    "elbow": math.radians(60),
+}
+
+
+def _time_raw(sim: Simulation, steps: int) -> float:
+    cid = sim.client_id
+    step = pb.stepSimulation
+    start = time.perf_counter()
+    for _ in range(steps):
+        step(physicsClientId=cid)
+    return (time.perf_counter() - start) / steps * 1e6
+
+
+def _time_full(sim: Simulation, steps: int) -> float:
+    cid = sim.client_id
+    robot_step = sim.robot.step
+    step = pb.stepSimulation
+    refs: dict[str, float] = dict(POSE)
+    start = time.perf_counter()
+    for _ in range(steps):
+        robot_step(refs)
+        step(physicsClientId=cid)
+    return (time.perf_counter() - start) / steps * 1e6
+
+
+def run_benchmark(seconds: float = 2.0, repeats: int = 7) -> dict[str, float]:
+    config = default_config("arm")
+    raw_runs, full_runs = [], []
+    with Simulation(config) as raw_sim, Simulation(config) as full_sim:
+        raw_sim.reset(POSE)
+        full_sim.reset(POSE)
+        steps = round(seconds * config.physics.rate_hz)
+        _time_raw(raw_sim, 200)  # warm-up
+        _time_full(full_sim, 200)
+        for _ in range(repeats):
+            raw_runs.append(_time_raw(raw_sim, steps))
+            full_runs.append(_time_full(full_sim, steps))
+    raw, full = statistics.median(raw_runs), statistics.median(full_runs)
+    return {
+        "physics_rate_hz": config.physics.rate_hz,
+        "controller_rate_hz": config.controller.rate_hz,
+        "repeats": repeats,
+        "steps_per_repeat": steps,
+        "raw_step_us": round(raw, 2),
+        "full_step_us": round(full, 2),
+        "overhead_ratio": round(full / raw, 3),
+        "realtime_factor": round(1e6 / (full * config.physics.rate_hz), 1),
+    }
