@@ -130,6 +130,13 @@ ROBOTS = {
         {"bench": 0.2},
         {"bench": PAPER_KS_NM_PER_DEG},
     ),
+    "rig": RobotPreset(
+        "rig",
+        URDF_DIR / "sea_rig.urdf",
+        {"rig": "MX-28"},
+        {"rig": 0.2},
+        {"rig": PAPER_KS_NM_PER_DEG},
+    ),
     "arm": RobotPreset(
         "arm",
         URDF_DIR / "social_arm.urdf",

@@ -374,7 +374,10 @@ class SeaRobot:
             refs[k], vels[k] = hold.get(self.servo_names[k], 0.0), 0.0
         readings = self.measure()
         if cfg.gravity_feedforward:
-            ff = self._feedforward(refs, FEEDFORWARD_ITERATIONS)
+            # at the modified reference the controller holds (offsets of the last period)
+            states = self.controller_states
+            held = [r + states[n].offset_rad for r, n in zip(refs, self.servo_names, strict=True)]
+            ff = self._feedforward(held, FEEDFORWARD_ITERATIONS)
         else:
             ff = [0.0] * len(refs)
         lead_on = cfg.velocity_feedforward

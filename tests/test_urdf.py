@@ -28,6 +28,7 @@ def test_committed_urdfs_match_generator():
     gen = _generator()
     assert (URDF_DIR / "sea_bench.urdf").read_text() == gen.bench()
     assert (URDF_DIR / "social_arm.urdf").read_text() == gen.arm()
+    assert (URDF_DIR / "sea_rig.urdf").read_text() == gen.rig()
 
 
 def test_every_link_has_an_inertial(robot_name):

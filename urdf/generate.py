@@ -219,6 +219,34 @@ def bench() -> str:
     return u.text()
 
 
+def rig() -> str:
+    """The paper's characterisation rig (sections 3.1 and 4.1): an MX-28 and the TPU spring
+    driving a 0.05 m-radius flywheel whose centre of mass is on the axis, so that only the hanging
+    masses load it."""
+    u = UrdfWriter("sea_rig", "SEA test rig: MX-28 + TPU spring + 0.05 m flywheel for masses.")
+    u.link(
+        "stand",
+        1.5,
+        (0, 0, 0.15),
+        box_inertia(1.5, 0.12, 0.12, 0.30),
+        visuals=[(box(0.12, 0.12, 0.30), (0, 0, 0.15), (0, 0, 0), "servo")],
+        collisions=[(box(0.12, 0.12, 0.30), (0, 0, 0.15), (0, 0, 0))],
+    )
+    add_sea(u, "rig", "stand", "flywheel", (0, -0.08, 0.30), (0, -1, 0), (-180, 180), "MX-28")
+    fly_mass, fly_r = (
+        0.2,
+        0.05,
+    )  # aluminium disc: heavy enough to keep the hard stop stable at 1 kHz
+    u.link(
+        "flywheel",
+        fly_mass,
+        (0, 0, 0),
+        cylinder_inertia(fly_mass, fly_r, 0.008, "y"),
+        visuals=[(cylinder(fly_r, 0.008), (0, -0.02, 0), ROT_Y, "printed")],
+    )
+    return u.text()
+
+
 def arm() -> str:
     """Right arm of a social robot on a fixed torso; shoulder at 1 m, facing +x, arm along -z."""
     u = UrdfWriter(
@@ -337,7 +365,11 @@ def arm() -> str:
 
 
 def main() -> None:
-    for name, text in (("sea_bench.urdf", bench()), ("social_arm.urdf", arm())):
+    for name, text in (
+        ("sea_bench.urdf", bench()),
+        ("sea_rig.urdf", rig()),
+        ("social_arm.urdf", arm()),
+    ):
         (HERE / name).write_text(text)
         print(f"wrote {HERE / name}")
 

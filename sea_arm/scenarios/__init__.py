@@ -47,4 +47,4 @@ def all_scenarios() -> list[Scenario]:
 
 
 def _load_all() -> None:
-    from . import arm_hold  # noqa: F401  (registers itself)
+    from . import arm_hold, bench, rig  # noqa: F401  (each registers itself)

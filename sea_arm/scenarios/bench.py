@@ -1,0 +1,403 @@
+"""The paper's controller experiments on the 1-DOF bench (section 4.2, Figs. 6-8).
+
+- ``bench-fixed`` (Fig. 6): a constant reference; pushes at the tip in both directions, some
+  below and some above the threshold.
+- ``bench-sine`` (Fig. 7): a sinusoidal reference at the servo's top speed, nobody touching.
+- ``bench-sine-disturbed`` (Fig. 8): the same with a push above the threshold near the top of the
+  sine; the modified reference stays below the 210 deg limit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import Config, _check
+from ..disturbance import TipPush, pushes_from_lists
+from ..simulation import Recorder, Simulation
+from . import Scenario, ScenarioResult, register
+
+JOINT, TIP = "bench", "bench_tip"
+RECOVERY_BAND_DEG = 1.0  # "back at the reference" (issue: within 1 deg)
+PUSH_SETTLE_S = 0.3  # after a push ends, its passive deflection is still decaying [s]
+
+
+def _progress_runner(sim, duration_s, reference, recorder, progress, chunks=20):
+    done = 0.0
+    for k in range(chunks):
+        span = duration_s * (k + 1) / chunks - done
+        sim.run(span, reference, recorder)
+        done += span
+        if progress is not None:
+            progress(done / duration_s)
+
+
+def switch_count(mode: np.ndarray) -> int:
+    """Number of nominal -> compensation transitions in a 0/1 mode log."""
+    mode = mode.astype(bool)
+    return int(np.count_nonzero(mode[1:] & ~mode[:-1]) + (1 if mode[:1].any() else 0))
+
+
+def first_time_within(t, error_deg, t_from, band_deg) -> float | None:
+    """Time after ``t_from`` until ``|error|`` enters ``band_deg`` for good (None: never)."""
+    after = t >= t_from
+    outside = after & (np.abs(error_deg) > band_deg)
+    if not after.any():
+        return None
+    if not outside.any():
+        return 0.0
+    last_outside = np.nonzero(outside)[0][-1]
+    if last_outside + 1 >= len(t):
+        return None
+    return float(t[last_outside + 1] - t_from)
+
+
+@dataclass(frozen=True)
+class FixedParams:
+    reference_deg: float = 90.0  # arm horizontal: the largest gravity load on the spring
+    duration_s: float = 12.0
+    # Pushes at the 0.15 m tip: +-0.6 N is 0.09 N m (below tau0 = 0.2 N m), +-2.5 N is 0.375 N m.
+    push_start_s: tuple[float, ...] = (1.0, 3.0, 5.0, 8.0)
+    push_rise_s: tuple[float, ...] = (0.2, 0.2, 0.2, 0.2)
+    push_hold_s: tuple[float, ...] = (0.8, 0.8, 0.8, 0.8)
+    push_release_s: tuple[float, ...] = (0.2, 0.2, 0.2, 0.2)
+    push_force_n: tuple[float, ...] = (0.6, -0.6, 2.5, -2.5)
+    timing_jitter_s: float = 0.0  # seeded uniform jitter of each push's start [s]
+    force_jitter_fraction: float = 0.0  # seeded uniform relative jitter of each push's force
+
+    def __post_init__(self):
+        _check(self.duration_s > 0, "duration_s", self.duration_s, "must be > 0")
+        _check(self.timing_jitter_s >= 0, "timing_jitter_s", self.timing_jitter_s, "must be >= 0")
+        _check(0 <= self.force_jitter_fraction < 1, "force_jitter_fraction",
+               self.force_jitter_fraction, "in [0, 1)")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class SineParams:
+    center_deg: float = 120.0
+    amplitude_deg: float = 45.0
+    # The servo's "maximum speed" of Fig. 7: the peak reference speed is this fraction of the
+    # servo's no-load speed; the frequency follows from it.
+    speed_fraction: float = 0.8
+    duration_s: float = 6.0
+    skip_s: float = 1.0  # the first part of the run is left out of the tracking metrics [s]
+
+    def __post_init__(self):
+        _check(self.amplitude_deg > 0, "amplitude_deg", self.amplitude_deg, "must be > 0")
+        _check(0 < self.speed_fraction <= 1, "speed_fraction", self.speed_fraction, "in (0, 1]")
+        _check(self.duration_s > self.skip_s >= 0, "duration_s", self.duration_s, "> skip_s >= 0")
+
+
+@dataclass(frozen=True)
+class SineDisturbedParams(SineParams):
+    center_deg: float = 150.0
+    amplitude_deg: float = 45.0  # tops out at 195 deg, 15 deg under the 210 deg limit
+    duration_s: float = 8.0
+    # An upward push of 3 N at the tip (0.45 N m) near the top of the second cycle.
+    push_start_s: tuple[float, ...] = (2.0,)
+    push_rise_s: tuple[float, ...] = (0.15,)
+    push_hold_s: tuple[float, ...] = (1.0,)
+    push_release_s: tuple[float, ...] = (0.15,)
+    push_force_n: tuple[float, ...] = (3.0,)
+    timing_jitter_s: float = 0.0
+    force_jitter_fraction: float = 0.0
+
+
+def _pushes(config: Config):
+    p = config.scenario
+    rng = np.random.default_rng(config.seed)
+    return pushes_from_lists("scenario", p.push_start_s, p.push_rise_s, p.push_hold_s,
+                             p.push_release_s, p.push_force_n, rng, p.timing_jitter_s,
+                             p.force_jitter_fraction)  # fmt: skip
+
+
+def _lever_m(sim: Simulation) -> float:
+    q = sim.model.q_from_dict({})
+    axis = sim.model.frame_position(q, "bench_arm")
+    return float(np.linalg.norm(sim.model.frame_position(q, TIP) - axis))
+
+
+def run_fixed(config: Config, progress=None) -> ScenarioResult:
+    p: FixedParams = config.scenario
+    pushes = _pushes(config)
+    tau0 = config.springs[JOINT].tau0_nm
+    reference = math.radians(p.reference_deg)
+    with Simulation(config) as sim:
+        sim.reset({JOINT: reference})
+        lever = _lever_m(sim)
+        load = TipPush(TIP, "bench_spring", pushes)
+        sim.loads.append(load)
+        recorder = Recorder()
+        _progress_runner(sim, p.duration_s, lambda t: ({JOINT: reference}, {}), recorder, progress)
+        ks = sim.robot.springs[JOINT].stiffness_nm_per_rad
+    log = recorder.arrays()
+    log["push_force_n"] = np.array([load.force_now(t) for t in log["time_s"]])
+    t = log["time_s"]
+    error_deg = np.degrees(log[f"{JOINT}.arm_rad"] - reference)
+    ref_shift_deg = np.degrees(log[f"{JOINT}.reference_modified_rad"] - reference)
+    sub = [q for q in pushes if abs(q.force_n) * lever <= tau0]
+    sub_window = np.zeros_like(t, dtype=bool)
+    for q in sub:
+        sub_window |= (t >= q.start_s) & (t < q.end_s + PUSH_SETTLE_S)
+    last_end = max((q.end_s for q in pushes), default=0.0)
+    metrics = {
+        "tau0_nm": tau0,
+        "switch_count": switch_count(log[f"{JOINT}.mode"]),
+        "max_abs_tau_interaction_nm": float(np.abs(log[f"{JOINT}.tau_interaction_nm"]).max()),
+        "max_deviation_deg": float(np.abs(error_deg).max()),
+        "deviation_below_threshold_deg": float(np.abs(error_deg[sub_window]).max())
+        if sub_window.any()
+        else 0.0,
+        "passive_deflection_deg": max((abs(q.force_n) * lever / ks for q in sub), default=0.0)
+        * 180.0
+        / math.pi,
+        "reference_shift_below_threshold_deg": float(np.abs(ref_shift_deg[sub_window]).max())
+        if sub_window.any()
+        else 0.0,
+        "recovery_time_s": first_time_within(t, error_deg, last_end, RECOVERY_BAND_DEG),
+        "push_torque_nm": [q.force_n * lever for q in pushes],
+    }
+    return ScenarioResult(metrics, log, {"fixed_reference": _figure_fixed(log, reference, tau0)})
+
+
+def _sine(p: SineParams, no_load_speed: float):
+    amplitude = math.radians(p.amplitude_deg)
+    omega = p.speed_fraction * no_load_speed / amplitude
+    center = math.radians(p.center_deg)
+
+    def reference(t: float):
+        return ({JOINT: center + amplitude * math.sin(omega * t)},
+                {JOINT: amplitude * omega * math.cos(omega * t)})  # fmt: skip
+
+    return reference, omega
+
+
+def phase_lag_deg(t, reference, response, omega) -> float:
+    """Phase of ``response`` behind ``reference`` at ``omega`` [rad/s], by least squares [deg]."""
+    basis = np.column_stack([np.sin(omega * t), np.cos(omega * t), np.ones_like(t)])
+    (a_r, b_r, _), *_ = np.linalg.lstsq(basis, reference, rcond=None)
+    (a_y, b_y, _), *_ = np.linalg.lstsq(basis, response, rcond=None)
+    lag = math.atan2(b_r, a_r) - math.atan2(b_y, a_y)
+    return math.degrees((lag + math.pi) % (2 * math.pi) - math.pi)
+
+
+def run_sine(config: Config, progress=None) -> ScenarioResult:
+    p: SineParams = config.scenario
+    disturbed = isinstance(p, SineDisturbedParams)
+    with Simulation(config) as sim:
+        servo = sim.robot.servos[JOINT]
+        reference, omega = _sine(p, servo.no_load_speed_rad_s)
+        sim.reset({JOINT: reference(0.0)[0][JOINT]})
+        load = None
+        if disturbed:
+            load = TipPush(TIP, "bench_spring", _pushes(config))
+            sim.loads.append(load)
+        recorder = Recorder()
+        _progress_runner(sim, p.duration_s, reference, recorder, progress)
+        upper = servo.upper_rad
+    log = recorder.arrays()
+    t = log["time_s"]
+    ref = log[f"{JOINT}.reference_rad"]
+    ref_mod = log[f"{JOINT}.reference_modified_rad"]
+    arm = log[f"{JOINT}.arm_rad"]
+    tracked = t >= p.skip_s
+    metrics = {
+        "frequency_hz": omega / (2 * math.pi),
+        "peak_reference_speed_deg_s": math.degrees(omega * math.radians(p.amplitude_deg)),
+        "switch_count": switch_count(log[f"{JOINT}.mode"]),
+        "max_abs_tau_interaction_nm": float(np.abs(log[f"{JOINT}.tau_interaction_nm"]).max()),
+    }
+    tau0 = config.springs[JOINT].tau0_nm
+    if not disturbed:
+        metrics["tracking_rms_deg"] = float(np.degrees(np.sqrt(np.mean((arm - ref)[tracked] ** 2))))
+        metrics["phase_lag_deg"] = phase_lag_deg(t[tracked], ref[tracked], arm[tracked], omega)
+        figure = _figure_sine(log, None, tau0, upper)
+    else:
+        log["push_force_n"] = np.array([load.force_now(x) for x in t])
+        last_end = max(q.end_s for q in load.pushes)
+        shift_deg = np.degrees(ref_mod - ref)
+        metrics.update(
+            {
+                "ref_mod_max_deg": float(np.degrees(ref_mod.max())),
+                "upper_limit_deg": math.degrees(upper),
+                "reconverge_time_s": first_time_within(t, shift_deg, last_end, RECOVERY_BAND_DEG),
+                "max_reference_shift_deg": float(np.abs(shift_deg).max()),
+                "tracking_rms_deg": float(
+                    np.degrees(np.sqrt(np.mean((arm - ref_mod)[tracked] ** 2)))
+                ),
+            }
+        )
+        figure = _figure_sine(log, ref_mod, tau0, upper)
+    stem = "sine_disturbed" if disturbed else "sine"
+    return ScenarioResult(metrics, log, {stem: figure})
+
+
+def _shade_compensation(ax, t, mode):
+    on = mode.astype(bool)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(int), [0]])))
+    for begin, end in zip(edges[::2], edges[1::2], strict=True):
+        ax.axvspan(t[begin], t[min(end, len(t) - 1)], color="tab:red", alpha=0.15, lw=0)
+
+
+def _torque_panel(ax, log, tau0):
+    t = log["time_s"]
+    ax.plot(t, log[f"{JOINT}.tau_interaction_nm"], label="interaction torque estimate")
+    ax.axhline(tau0, color="k", ls="--", lw=0.8, label=f"+-tau0 = {tau0} N m")
+    ax.axhline(-tau0, color="k", ls="--", lw=0.8)
+    _shade_compensation(ax, t, log[f"{JOINT}.mode"])
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("torque [N m]")
+    ax.legend(loc="upper right", fontsize=8)
+
+
+def _figure_fixed(log, reference, tau0):
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    t = log["time_s"]
+    ax1.plot(t, np.full_like(t, math.degrees(reference)), "k--", lw=0.8, label="reference")
+    ax1.plot(t, np.degrees(log[f"{JOINT}.reference_modified_rad"]), color="tab:orange",
+             label="modified reference")  # fmt: skip
+    ax1.plot(t, np.degrees(log[f"{JOINT}.arm_rad"]), color="tab:green", label="arm angle")
+    _shade_compensation(ax1, t, log[f"{JOINT}.mode"])
+    ax1.set_ylabel("angle [deg]")
+    ax1.legend(loc="upper right", fontsize=8)
+    ax1.set_title("Fixed reference with pushes (paper Fig. 6); shaded: torque compensation")
+    _torque_panel(ax2, log, tau0)
+    return fig
+
+
+def _figure_sine(log, ref_mod, tau0, upper):
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    t = log["time_s"]
+    ax1.plot(t, np.degrees(log[f"{JOINT}.reference_rad"]), color="tab:blue", label="reference")
+    if ref_mod is not None:
+        ax1.plot(t, np.degrees(ref_mod), color="tab:orange", label="modified reference")
+        ax1.axhline(math.degrees(upper), color="k", lw=0.8, ls=":", label="physical limit")
+        ax1.set_title("Sine with a disturbance (paper Fig. 8); shaded: torque compensation")
+    else:
+        ax1.set_title("Sine tracking at the servo's top speed (paper Fig. 7)")
+    ax1.plot(t, np.degrees(log[f"{JOINT}.arm_rad"]), color="tab:green", label="arm angle")
+    _shade_compensation(ax1, t, log[f"{JOINT}.mode"])
+    ax1.set_ylabel("angle [deg]")
+    ax1.legend(loc="lower right", fontsize=8)
+    _torque_panel(ax2, log, tau0)
+    return fig
+
+
+for name, summary, params, runner in (
+    ("bench-fixed", "paper Fig. 6: fixed reference, pushes below and above tau0", FixedParams,
+     run_fixed),
+    ("bench-sine", "paper Fig. 7: sine at the servo's top speed, no disturbance", SineParams,
+     run_sine),
+    ("bench-sine-disturbed", "paper Fig. 8: sine with a push above tau0; 210 deg limit",
+     SineDisturbedParams, run_sine),
+):  # fmt: skip
+    register(Scenario(name=name, robot="bench", summary=summary, params_type=params, run=runner))
+
+
+@dataclass(frozen=True)
+class DampingParams:
+    compare_damping_nm_s_per_rad: float = 0.0  # the spring damping to compare the default with
+    hf_cutoff_hz: float = 5.0  # spring-deflection content above this is "high frequency" [Hz]
+
+    def __post_init__(self):
+        _check(self.compare_damping_nm_s_per_rad >= 0, "compare_damping_nm_s_per_rad",
+               self.compare_damping_nm_s_per_rad, "must be >= 0")  # fmt: skip
+        _check(self.hf_cutoff_hz > 0, "hf_cutoff_hz", self.hf_cutoff_hz, "must be > 0")
+
+
+def high_frequency_fraction(t: np.ndarray, signal: np.ndarray, cutoff_hz: float) -> float:
+    """RMS fraction of ``signal`` (mean removed) above ``cutoff_hz`` [-]."""
+    spectrum = np.abs(np.fft.rfft(signal - signal.mean())) ** 2
+    freq = np.fft.rfftfreq(len(signal), float(t[1] - t[0]))
+    return float(np.sqrt(spectrum[freq > cutoff_hz].sum() / spectrum.sum()))
+
+
+def threshold_crossings(tau: np.ndarray, tau0: float) -> int:
+    """How often ``|tau|`` crosses ``tau0``, either way."""
+    return int(np.count_nonzero(np.diff((np.abs(tau) > tau0).astype(int))))
+
+
+def run_damping(config: Config, progress=None) -> ScenarioResult:
+    """The paper's claim that TPU damping smooths mode switches, measured: Figs. 6 and 8 run with
+    the configured spring damping and with ``compare_damping_nm_s_per_rad``."""
+    import dataclasses
+
+    p: DampingParams = config.scenario
+    spring = config.springs[JOINT]
+    tau0 = spring.tau0_nm
+    cases = {}
+    logs = {}
+    runs = [
+        (name, params)
+        for name, params in (
+            ("bench-fixed", FixedParams()),
+            ("bench-sine-disturbed", SineDisturbedParams()),
+        )
+    ]
+    dampings = {"default": spring.damping_nm_s_per_rad, "compare": p.compare_damping_nm_s_per_rad}
+    total = len(runs) * len(dampings)
+    done = 0
+    for name, params in runs:
+        runner = run_fixed if name == "bench-fixed" else run_sine
+        for label, damping in dampings.items():
+            springs = {JOINT: dataclasses.replace(spring, damping_nm_s_per_rad=damping)}
+            result = runner(dataclasses.replace(config, springs=springs, scenario=params))
+            log = result.log
+            deflection = log[f"{JOINT}.spring_rad"]
+            cases[f"{name}/{label}"] = {
+                "damping_nm_s_per_rad": damping,
+                "switch_count": result.metrics["switch_count"],
+                "threshold_crossings": threshold_crossings(
+                    log[f"{JOINT}.tau_interaction_nm"], tau0
+                ),
+                "hf_fraction": high_frequency_fraction(log["time_s"], deflection, p.hf_cutoff_hz),
+            }
+            logs[(name, label)] = log
+            done += 1
+            if progress is not None:
+                progress(done / total)
+            for figure in result.figures.values():
+                import matplotlib.pyplot as plt
+
+                plt.close(figure)
+    ratios = {
+        name: cases[f"{name}/compare"]["hf_fraction"] / cases[f"{name}/default"]["hf_fraction"]
+        for name, _ in runs
+    }
+    metrics = {"cases": cases, "hf_fraction_ratio_compare_over_default": ratios}
+    return ScenarioResult(metrics, {}, {"damping": _figure_damping(logs, dampings, tau0)})
+
+
+def _figure_damping(logs, dampings, tau0):
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5))
+    for ax, name in zip(axes, ("bench-fixed", "bench-sine-disturbed"), strict=True):
+        for label, damping in dampings.items():
+            log = logs[(name, label)]
+            ax.plot(log["time_s"], np.degrees(log[f"{JOINT}.spring_rad"]),
+                    label=f"{label}: c = {damping} N m s/rad", lw=1.0)  # fmt: skip
+        ax.set_ylabel("spring deflection [deg]")
+        ax.set_title(name, fontsize=9)
+        ax.legend(fontsize=8, loc="upper right")
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle("TPU damping across mode switches")
+    fig.tight_layout()
+    return fig
+
+
+register(
+    Scenario(
+        name="bench-damping",
+        robot="bench",
+        summary="TPU damping claim: Figs. 6 and 8 with and without spring damping",
+        params_type=DampingParams,
+        run=run_damping,
+    )
+)
