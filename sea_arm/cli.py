@@ -96,6 +96,20 @@ def cmd_demo(args) -> int:
     return 0
 
 
+def cmd_compare(args) -> int:
+    from .compare import compare, format_table
+
+    out = Path(args.out) if args.out else DEFAULT_RUNS / f"compare-{args.scenario}-{args.by}"
+    update, close = _progress_bar(f"compare {args.scenario}", not args.quiet)
+    try:
+        table = compare(args.scenario, args.by, out, args.set or [], args.seed, update)
+    finally:
+        close()
+    print(format_table(table))
+    print(f"results in {out}/: compare.json, compare.csv and one folder per run")
+    return 0
+
+
 def cmd_bench(args) -> int:
     from .bench import run_benchmark
 
@@ -126,6 +140,17 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, help="random seed (default 0)")
     run.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
     run.set_defaults(func=cmd_run)
+
+    comp = sub.add_parser("compare", help="one scenario run several ways, metrics side by side")
+    comp.add_argument("scenario")
+    comp.add_argument("--by", default="controller", choices=["controller", "joint"],
+                      help="controller: sea-hybrid, sea-pid, rigid; joint: the bench and each "
+                      "arm SEA joint in single-joint mode")  # fmt: skip
+    comp.add_argument("--out", help="results folder (default runs/compare-SCENARIO-BY)")
+    comp.add_argument("--set", action="append", metavar="KEY=VALUE")
+    comp.add_argument("--seed", type=int)
+    comp.add_argument("--quiet", action="store_true")
+    comp.set_defaults(func=cmd_compare)
 
     demo = sub.add_parser("demo", help="run every scenario with its defaults into runs/demo/")
     demo.add_argument("--out")

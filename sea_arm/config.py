@@ -221,6 +221,13 @@ class ProbeConfig:
 
 
 @dataclass(frozen=True)
+class ArmConfig:
+    # Single-joint mode of the bench scenarios: run the paper's 1-DOF experiment on this SEA joint
+    # of the arm, every other joint held in the zero pose (both SEA axes horizontal). "" = off.
+    single_joint: str = ""
+
+
+@dataclass(frozen=True)
 class Config:
     """A full run configuration; ``scenario`` holds the chosen scenario's own parameters."""
 
@@ -233,12 +240,30 @@ class Config:
     servos: dict[str, ServoConfig] = field(default_factory=dict)
     springs: dict[str, SpringConfig] = field(default_factory=dict)
     probe: ProbeConfig = field(default_factory=ProbeConfig)
+    arm: ArmConfig = field(default_factory=ArmConfig)
     scenario: Any = None
 
     def __post_init__(self):
         _check(self.robot in ROBOTS, "robot", self.robot, f"one of {', '.join(ROBOTS)}")
         preset = ROBOTS[self.robot]
         seas = set(preset.default_ks_nm_per_deg)
+        joint = self.arm.single_joint
+        if joint:
+            arm = ROBOTS["arm"]
+            _check(
+                joint in arm.servo_models,
+                "arm.single_joint",
+                joint,
+                f"an SEA joint of the arm: {', '.join(sorted(arm.default_ks_nm_per_deg))}",
+            )
+            _check(
+                joint in arm.default_ks_nm_per_deg,
+                "arm.single_joint",
+                joint,
+                f"an SEA joint, not the rigid joint '{joint}': "
+                f"{', '.join(sorted(arm.default_ks_nm_per_deg))}",
+            )
+            _check(self.robot == "arm", "arm.single_joint", joint, "used with the arm")
         for name in self.servos:
             _check(
                 name in preset.servo_models,
@@ -263,7 +288,9 @@ class Config:
                 )
 
 
-def default_config(robot: str, scenario_params: Any = None, seed: int = 0) -> Config:
+def default_config(
+    robot: str, scenario_params: Any = None, seed: int = 0, single_joint: str = ""
+) -> Config:
     """The defaults of ``robot`` with every servo and spring listed by joint name."""
     preset = ROBOTS[robot]
     servos = {name: ServoConfig(model=model) for name, model in preset.servo_models.items()}
@@ -272,7 +299,14 @@ def default_config(robot: str, scenario_params: Any = None, seed: int = 0) -> Co
         ks = preset.default_ks_nm_per_deg[name]
         damping = round(ks * 180.0 / math.pi * TPU_RETARDATION_TIME_S, 4)
         springs[name] = SpringConfig(ks_nm_per_deg=ks, damping_nm_s_per_rad=damping, tau0_nm=tau0)
-    return Config(robot=robot, seed=seed, servos=servos, springs=springs, scenario=scenario_params)
+    return Config(
+        robot=robot,
+        seed=seed,
+        servos=servos,
+        springs=springs,
+        arm=ArmConfig(single_joint),
+        scenario=scenario_params,
+    )
 
 
 # ---------------------------------------------------------------------------------------------

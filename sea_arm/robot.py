@@ -56,8 +56,8 @@ class SeaRobot:
         model: Pinocchio model of the same URDF.
         config: servo, spring, sensor, estimator, controller and physics parameters.
         rng: random generator for sensor noise (seeded by the caller).
-        held_joints: servo joints that ignore the references and hold their reset angle
-            (single-joint mode); their controllers never switch.
+        held_joints: servo joints clamped at their reset angle by a stiff joint constraint, as a
+            test fixture would (single-joint mode); their servos and controllers are idle.
     """
 
     def __init__(
@@ -122,6 +122,7 @@ class SeaRobot:
 
         self._build_slots()
         self._held_slots = [self.servo_names.index(n) for n in self.held_joints]
+        self._driven_slots = [(k, n) for k, n in enumerate(self.servo_names) if n in self.driven]
         self._build_controllers()
         self._configure_pybullet()
         self.step_count = 0
@@ -134,21 +135,23 @@ class SeaRobot:
     def _build_slots(self) -> None:
         """Index lists for the per-step loop: PyBullet joint index per torque-controlled dof."""
         model = self.model
-        self.locked_springs = self.mode == "rigid"
-        springs = {s.spring for s in model.seas}
-        torque_joints = [n for n in model.dof_names if not (self.locked_springs and n in springs)]
+        # springs locked by a stiff joint constraint: all in rigid mode, held SEAs in single-joint
+        # mode (a test fixture clamps the rest of the arm, as on the paper's 1-DOF bench)
+        self.locked_seas = {
+            s.name for s in model.seas if self.mode == "rigid" or s.name in self.held_joints
+        }
+        locked = {s.spring for s in model.seas if s.name in self.locked_seas}
+        self.clamped = {model.servo_joints[n] for n in self.held_joints}  # held servo joints
+        self.driven = [n for n in self.servo_names if n not in self.held_joints]
+        torque_joints = [n for n in model.dof_names if n not in locked | self.clamped]
         self._torque_names = torque_joints
         self._torque_indices = self.joint_map.indices(torque_joints)
         self._forces = [0.0] * len(torque_joints)
         slot = {name: k for k, name in enumerate(torque_joints)}
-        self._servo_slots = [
-            (slot[model.servo_joints[n]], self.servos[n]) for n in self.servo_names
+        self._servo_slots = [(slot[model.servo_joints[n]], self.servos[n]) for n in self.driven]
+        self._spring_slots = [
+            (slot[s.spring], self.springs[s.name]) for s in model.seas if s.spring in slot
         ]
-        self._spring_slots = (
-            []
-            if self.locked_springs
-            else [(slot[s.spring], self.springs[s.name]) for s in model.seas]
-        )
         torque_fns = [None] * len(torque_joints)
         for k, actuator in self._spring_slots + self._servo_slots:
             torque_fns[k] = actuator.torque
@@ -176,7 +179,7 @@ class SeaRobot:
                 slot_of[s.name],
                 model.v_index[s.motor],
                 model.v_index[s.spring],
-                self.springs[s.name].stiffness_nm_per_rad,
+                None if s.name in self.locked_seas else self.springs[s.name].stiffness_nm_per_rad,
             )
             for s in model.seas
         ]
@@ -232,8 +235,10 @@ class SeaRobot:
             forces=[0.0] * len(self._all_indices),
             physicsClientId=cid,
         )
-        if self.locked_springs:
-            springs = self.joint_map.indices([s.spring for s in self.model.seas])
+        if self.locked_seas:
+            springs = self.joint_map.indices(
+                [s.spring for s in self.model.seas if s.name in self.locked_seas]
+            )
             pb.setJointMotorControlArray(
                 body,
                 springs,
@@ -288,7 +293,6 @@ class SeaRobot:
         from the previous solution; one gravity evaluation per iteration."""
         q = self._ff_q
         deflection = self._ff_deflection
-        locked = self.locked_springs
         for _ in range(max(1, iterations)):
             for slot, v in self._ff_rigid:
                 q[v] = refs[slot]
@@ -296,9 +300,9 @@ class SeaRobot:
                 q[motor_v] = refs[slot] - deflection[i]
                 q[spring_v] = deflection[i]
             gravity = self.model.gravity(np.array(q)).tolist()
-            if not locked:
-                for i, (_, _, spring_v, ks) in enumerate(self._ff_seas):
-                    deflection[i] = -gravity[spring_v] / ks
+            for i, (_, _, spring_v, ks) in enumerate(self._ff_seas):
+                # a locked spring does not deflect (ks None)
+                deflection[i] = -gravity[spring_v] / ks if ks else 0.0
         for i, (slot, motor_v, spring_v, _) in enumerate(self._ff_seas):
             q[motor_v] = refs[slot] - deflection[i]
             q[spring_v] = deflection[i]
@@ -326,6 +330,17 @@ class SeaRobot:
             motor = goal - servo.static_error_rad(gravity[self.model.v_index[joint]])
             pb.resetJointState(
                 body, self.joint_map.joint_index[joint], motor, 0.0, physicsClientId=cid
+            )
+        clamped = [name for name in self.model.dof_names if name in self.clamped
+                   or (name.endswith("_spring") and name[:-7] in self.held_joints)]  # fmt: skip
+        if clamped:
+            pb.setJointMotorControlArray(
+                body,
+                self.joint_map.indices(clamped),
+                pb.POSITION_CONTROL,
+                targetPositions=[self.joint_positions()[n] for n in clamped],
+                forces=[LOCK_FORCE_NM] * len(clamped),
+                physicsClientId=cid,
             )
         self.controller_states = {name: HybridState() for name in self.servo_names}
         self.hold_angles = dict(arm_angles)
@@ -382,7 +397,7 @@ class SeaRobot:
             ff = [0.0] * len(refs)
         lead_on = cfg.velocity_feedforward
         dt = self.dt_control
-        for k, name in enumerate(self.servo_names):
+        for k, name in self._driven_slots:
             servo = self.servos[name]
             reading = readings[name]
             inputs = HybridInputs(
@@ -431,4 +446,8 @@ class SeaRobot:
 
     def servo_torques(self) -> dict[str, float]:
         """Torques the servos applied in the last physics step [N m]."""
-        return {self.servo_names[i]: self._forces[k] for i, (k, _) in enumerate(self._servo_slots)}
+        torques = dict.fromkeys(self.held_joints, math.nan)  # clamped: no servo torque
+        torques.update(
+            {self.driven[i]: self._forces[k] for i, (k, _) in enumerate(self._servo_slots)}
+        )
+        return torques

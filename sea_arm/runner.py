@@ -26,16 +26,32 @@ def build_config(
     seed: int | None = None,
 ) -> Config:
     scenario = scenarios.get(scenario_name)
-    config = default_config(scenario.robot, scenario.params_type())
-    layers: list[dict] = [scenario.defaults]
+    user: list[dict] = []
     if config_file is not None:
-        layers.append(load_toml(config_file))
-    layers.extend(parse_set(item) for item in sets)
+        user.append(load_toml(config_file))
+    user.extend(parse_set(item) for item in sets)
     if seed is not None:
-        layers.append({"seed": seed})
-    for layer in layers:
-        if "robot" in layer and layer["robot"] != scenario.robot:
-            raise ConfigError("robot", layer["robot"], f"'{scenario.robot}' for {scenario_name}")
+        user.append({"seed": seed})
+    single_joint = ""
+    for layer in user:
+        arm = layer.get("arm", {})
+        if isinstance(arm, dict) and "single_joint" in arm:
+            single_joint = arm["single_joint"]
+    robot, layers = scenario.robot, [scenario.defaults]
+    if single_joint:
+        if scenario.single_joint_defaults is None:
+            raise ConfigError(
+                "arm.single_joint",
+                single_joint,
+                f"not supported by {scenario_name} (bench scenarios only)",
+            )
+        robot = "arm"
+        if isinstance(single_joint, str):
+            layers.append(scenario.single_joint_defaults(single_joint))
+    config = default_config(robot, scenario.params_type())
+    for layer in layers + user:
+        if "robot" in layer and layer["robot"] != robot:
+            raise ConfigError("robot", layer["robot"], f"'{robot}' for {scenario_name}")
         config = merge(config, layer)
     return config
 

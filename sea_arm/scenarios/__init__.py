@@ -24,6 +24,9 @@ class Scenario:
     params_type: type
     run: Callable[..., ScenarioResult]  # (config, progress) -> ScenarioResult
     defaults: dict[str, Any] = field(default_factory=dict)  # config overrides, e.g. controller mode
+    # single-joint mode: (SEA joint name) -> config overrides for running on that arm joint;
+    # None: the scenario has no single-joint mode
+    single_joint_defaults: Callable[[str], dict] | None = None
 
 
 REGISTRY: dict[str, Scenario] = {}

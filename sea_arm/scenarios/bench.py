@@ -17,9 +17,16 @@ import numpy as np
 from ..config import Config, _check
 from ..disturbance import TipPush, pushes_from_lists
 from ..simulation import Recorder, Simulation
+from ..trajectory import minimum_jerk
 from . import Scenario, ScenarioResult, register
+from .subject import (
+    held_joint_motion,
+    no_defaults,
+    sine_defaults,
+    sine_disturbed_defaults,
+    subject_of,
+)
 
-JOINT, TIP = "bench", "bench_tip"
 RECOVERY_BAND_DEG = 1.0  # "back at the reference" (issue: within 1 deg)
 PUSH_SETTLE_S = 0.3  # after a push ends, its passive deflection is still decaying [s]
 
@@ -82,7 +89,8 @@ class SineParams:
     # servo's no-load speed; the frequency follows from it.
     speed_fraction: float = 0.8
     duration_s: float = 6.0
-    skip_s: float = 1.0  # the first part of the run is left out of the tracking metrics [s]
+    # the amplitude fades in over the first skip_s, which the tracking metrics leave out [s]
+    skip_s: float = 1.0
 
     def __post_init__(self):
         _check(self.amplitude_deg > 0, "amplitude_deg", self.amplitude_deg, "must be > 0")
@@ -113,30 +121,34 @@ def _pushes(config: Config):
                              p.force_jitter_fraction)  # fmt: skip
 
 
-def _lever_m(sim: Simulation) -> float:
-    q = sim.model.q_from_dict({})
-    axis = sim.model.frame_position(q, "bench_arm")
-    return float(np.linalg.norm(sim.model.frame_position(q, TIP) - axis))
+def _lever_m(sim: Simulation, subject) -> float:
+    """Distance from the subject's axis to the push point, at the reset configuration [m]."""
+    q = sim.robot.q_true()
+    child = sim.model.model.frames[sim.model.model.getFrameId(subject.spring)].name
+    axis = sim.model.frame_position(q, child)
+    return float(np.linalg.norm(sim.model.frame_position(q, subject.tip) - axis))
 
 
 def run_fixed(config: Config, progress=None) -> ScenarioResult:
     p: FixedParams = config.scenario
+    subject = subject_of(config)
+    j = subject.joint
     pushes = _pushes(config)
-    tau0 = config.springs[JOINT].tau0_nm
+    tau0 = config.springs[j].tau0_nm
     reference = math.radians(p.reference_deg)
-    with Simulation(config) as sim:
-        sim.reset({JOINT: reference})
-        lever = _lever_m(sim)
-        load = TipPush(TIP, "bench_spring", pushes)
+    with Simulation(config, subject.held) as sim:
+        sim.reset(subject.pose(reference))
+        lever = _lever_m(sim, subject)
+        load = TipPush(subject.tip, subject.spring, pushes)
         sim.loads.append(load)
         recorder = Recorder()
-        _progress_runner(sim, p.duration_s, lambda t: ({JOINT: reference}, {}), recorder, progress)
-        ks = sim.robot.springs[JOINT].stiffness_nm_per_rad
+        _progress_runner(sim, p.duration_s, lambda t: ({j: reference}, {}), recorder, progress)
+        ks = sim.robot.springs[j].stiffness_nm_per_rad
     log = recorder.arrays()
     log["push_force_n"] = np.array([load.force_now(t) for t in log["time_s"]])
     t = log["time_s"]
-    error_deg = np.degrees(log[f"{JOINT}.arm_rad"] - reference)
-    ref_shift_deg = np.degrees(log[f"{JOINT}.reference_modified_rad"] - reference)
+    error_deg = np.degrees(log[f"{j}.arm_rad"] - reference)
+    ref_shift_deg = np.degrees(log[f"{j}.reference_modified_rad"] - reference)
     sub = [q for q in pushes if abs(q.force_n) * lever <= tau0]
     sub_window = np.zeros_like(t, dtype=bool)
     for q in sub:
@@ -144,8 +156,8 @@ def run_fixed(config: Config, progress=None) -> ScenarioResult:
     last_end = max((q.end_s for q in pushes), default=0.0)
     metrics = {
         "tau0_nm": tau0,
-        "switch_count": switch_count(log[f"{JOINT}.mode"]),
-        "max_abs_tau_interaction_nm": float(np.abs(log[f"{JOINT}.tau_interaction_nm"]).max()),
+        "switch_count": switch_count(log[f"{j}.mode"]),
+        "max_abs_tau_interaction_nm": float(np.abs(log[f"{j}.tau_interaction_nm"]).max()),
         "max_deviation_deg": float(np.abs(error_deg).max()),
         "deviation_below_threshold_deg": float(np.abs(error_deg[sub_window]).max())
         if sub_window.any()
@@ -159,17 +171,27 @@ def run_fixed(config: Config, progress=None) -> ScenarioResult:
         "recovery_time_s": first_time_within(t, error_deg, last_end, RECOVERY_BAND_DEG),
         "push_torque_nm": [q.force_n * lever for q in pushes],
     }
-    return ScenarioResult(metrics, log, {"fixed_reference": _figure_fixed(log, reference, tau0)})
+    metrics["joint"] = j
+    metrics.update(held_joint_motion(log, subject))
+    figure = _figure_fixed(log, j, reference, tau0)
+    return ScenarioResult(metrics, log, {"fixed_reference": figure})
 
 
-def _sine(p: SineParams, no_load_speed: float):
+def _sine(p: SineParams, no_load_speed: float, j: str):
     amplitude = math.radians(p.amplitude_deg)
     omega = p.speed_fraction * no_load_speed / amplitude
     center = math.radians(p.center_deg)
 
     def reference(t: float):
-        return ({JOINT: center + amplitude * math.sin(omega * t)},
-                {JOINT: amplitude * omega * math.cos(omega * t)})  # fmt: skip
+        # the amplitude fades in over skip_s (minimum jerk): no velocity step at t = 0
+        envelope, envelope_rate = minimum_jerk(t / p.skip_s) if p.skip_s > 0 else (1.0, 0.0)
+        envelope_rate = envelope_rate / p.skip_s if p.skip_s > 0 else 0.0
+        sine, cosine = math.sin(omega * t), math.cos(omega * t)
+        angle = center + amplitude * envelope * sine
+        rate = amplitude * (envelope * omega * cosine + envelope_rate * sine)
+        return {j: angle}, {j: rate}
+
+    # fmt: skip
 
     return reference, omega
 
@@ -185,35 +207,46 @@ def phase_lag_deg(t, reference, response, omega) -> float:
 
 def run_sine(config: Config, progress=None) -> ScenarioResult:
     p: SineParams = config.scenario
+    subject = subject_of(config)
+    j = subject.joint
     disturbed = isinstance(p, SineDisturbedParams)
-    with Simulation(config) as sim:
-        servo = sim.robot.servos[JOINT]
-        reference, omega = _sine(p, servo.no_load_speed_rad_s)
-        sim.reset({JOINT: reference(0.0)[0][JOINT]})
+    with Simulation(config, subject.held) as sim:
+        servo = sim.robot.servos[j]
+        reference, omega = _sine(p, servo.no_load_speed_rad_s, j)
+        _check(
+            servo.lower_rad <= math.radians(p.center_deg - p.amplitude_deg)
+            and math.radians(p.center_deg + p.amplitude_deg) <= servo.upper_rad,
+            "scenario.center_deg", p.center_deg,
+            f"a sine of +-{p.amplitude_deg} deg inside {j}'s limits "
+            f"[{math.degrees(servo.lower_rad):.0f}, {math.degrees(servo.upper_rad):.0f}] deg",
+        )  # fmt: skip
+        sim.reset(subject.pose(reference(0.0)[0][j]))
         load = None
         if disturbed:
-            load = TipPush(TIP, "bench_spring", _pushes(config))
+            load = TipPush(subject.tip, subject.spring, _pushes(config))
             sim.loads.append(load)
         recorder = Recorder()
         _progress_runner(sim, p.duration_s, reference, recorder, progress)
         upper = servo.upper_rad
     log = recorder.arrays()
     t = log["time_s"]
-    ref = log[f"{JOINT}.reference_rad"]
-    ref_mod = log[f"{JOINT}.reference_modified_rad"]
-    arm = log[f"{JOINT}.arm_rad"]
+    ref = log[f"{j}.reference_rad"]
+    ref_mod = log[f"{j}.reference_modified_rad"]
+    arm = log[f"{j}.arm_rad"]
     tracked = t >= p.skip_s
     metrics = {
         "frequency_hz": omega / (2 * math.pi),
         "peak_reference_speed_deg_s": math.degrees(omega * math.radians(p.amplitude_deg)),
-        "switch_count": switch_count(log[f"{JOINT}.mode"]),
-        "max_abs_tau_interaction_nm": float(np.abs(log[f"{JOINT}.tau_interaction_nm"]).max()),
+        "switch_count": switch_count(log[f"{j}.mode"]),
+        "max_abs_tau_interaction_nm": float(np.abs(log[f"{j}.tau_interaction_nm"]).max()),
+        "joint": j,
+        **held_joint_motion(log, subject),
     }
-    tau0 = config.springs[JOINT].tau0_nm
+    tau0 = config.springs[j].tau0_nm
     if not disturbed:
         metrics["tracking_rms_deg"] = float(np.degrees(np.sqrt(np.mean((arm - ref)[tracked] ** 2))))
         metrics["phase_lag_deg"] = phase_lag_deg(t[tracked], ref[tracked], arm[tracked], omega)
-        figure = _figure_sine(log, None, tau0, upper)
+        figure = _figure_sine(log, j, None, tau0, upper)
     else:
         log["push_force_n"] = np.array([load.force_now(x) for x in t])
         last_end = max(q.end_s for q in load.pushes)
@@ -229,7 +262,7 @@ def run_sine(config: Config, progress=None) -> ScenarioResult:
                 ),
             }
         )
-        figure = _figure_sine(log, ref_mod, tau0, upper)
+        figure = _figure_sine(log, j, ref_mod, tau0, upper)
     stem = "sine_disturbed" if disturbed else "sine"
     return ScenarioResult(metrics, log, {stem: figure})
 
@@ -241,63 +274,67 @@ def _shade_compensation(ax, t, mode):
         ax.axvspan(t[begin], t[min(end, len(t) - 1)], color="tab:red", alpha=0.15, lw=0)
 
 
-def _torque_panel(ax, log, tau0):
+def _torque_panel(ax, log, j, tau0):
     t = log["time_s"]
-    ax.plot(t, log[f"{JOINT}.tau_interaction_nm"], label="interaction torque estimate")
+    ax.plot(t, log[f"{j}.tau_interaction_nm"], label="interaction torque estimate")
     ax.axhline(tau0, color="k", ls="--", lw=0.8, label=f"+-tau0 = {tau0} N m")
     ax.axhline(-tau0, color="k", ls="--", lw=0.8)
-    _shade_compensation(ax, t, log[f"{JOINT}.mode"])
+    _shade_compensation(ax, t, log[f"{j}.mode"])
     ax.set_xlabel("time [s]")
     ax.set_ylabel("torque [N m]")
     ax.legend(loc="upper right", fontsize=8)
 
 
-def _figure_fixed(log, reference, tau0):
+def _figure_fixed(log, j, reference, tau0):
     import matplotlib.pyplot as plt
 
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     t = log["time_s"]
     ax1.plot(t, np.full_like(t, math.degrees(reference)), "k--", lw=0.8, label="reference")
-    ax1.plot(t, np.degrees(log[f"{JOINT}.reference_modified_rad"]), color="tab:orange",
+    ax1.plot(t, np.degrees(log[f"{j}.reference_modified_rad"]), color="tab:orange",
              label="modified reference")  # fmt: skip
-    ax1.plot(t, np.degrees(log[f"{JOINT}.arm_rad"]), color="tab:green", label="arm angle")
-    _shade_compensation(ax1, t, log[f"{JOINT}.mode"])
+    ax1.plot(t, np.degrees(log[f"{j}.arm_rad"]), color="tab:green", label="arm angle")
+    _shade_compensation(ax1, t, log[f"{j}.mode"])
     ax1.set_ylabel("angle [deg]")
     ax1.legend(loc="upper right", fontsize=8)
     ax1.set_title("Fixed reference with pushes (paper Fig. 6); shaded: torque compensation")
-    _torque_panel(ax2, log, tau0)
+    _torque_panel(ax2, log, j, tau0)
     return fig
 
 
-def _figure_sine(log, ref_mod, tau0, upper):
+def _figure_sine(log, j, ref_mod, tau0, upper):
     import matplotlib.pyplot as plt
 
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
     t = log["time_s"]
-    ax1.plot(t, np.degrees(log[f"{JOINT}.reference_rad"]), color="tab:blue", label="reference")
+    ax1.plot(t, np.degrees(log[f"{j}.reference_rad"]), color="tab:blue", label="reference")
     if ref_mod is not None:
         ax1.plot(t, np.degrees(ref_mod), color="tab:orange", label="modified reference")
         ax1.axhline(math.degrees(upper), color="k", lw=0.8, ls=":", label="physical limit")
         ax1.set_title("Sine with a disturbance (paper Fig. 8); shaded: torque compensation")
     else:
         ax1.set_title("Sine tracking at the servo's top speed (paper Fig. 7)")
-    ax1.plot(t, np.degrees(log[f"{JOINT}.arm_rad"]), color="tab:green", label="arm angle")
-    _shade_compensation(ax1, t, log[f"{JOINT}.mode"])
+    ax1.plot(t, np.degrees(log[f"{j}.arm_rad"]), color="tab:green", label="arm angle")
+    _shade_compensation(ax1, t, log[f"{j}.mode"])
     ax1.set_ylabel("angle [deg]")
     ax1.legend(loc="lower right", fontsize=8)
-    _torque_panel(ax2, log, tau0)
+    _torque_panel(ax2, log, j, tau0)
     return fig
 
 
-for name, summary, params, runner in (
-    ("bench-fixed", "paper Fig. 6: fixed reference, pushes below and above tau0", FixedParams,
-     run_fixed),
-    ("bench-sine", "paper Fig. 7: sine at the servo's top speed, no disturbance", SineParams,
-     run_sine),
+SCENARIOS = (
+    ("bench-fixed", "paper Fig. 6: fixed reference, pushes below and above tau0",
+     FixedParams, run_fixed, no_defaults),
+    ("bench-sine", "paper Fig. 7: sine at the servo's top speed, no disturbance",
+     SineParams, run_sine, sine_defaults),
     ("bench-sine-disturbed", "paper Fig. 8: sine with a push above tau0; 210 deg limit",
-     SineDisturbedParams, run_sine),
-):  # fmt: skip
-    register(Scenario(name=name, robot="bench", summary=summary, params_type=params, run=runner))
+     SineDisturbedParams, run_sine, sine_disturbed_defaults),
+)  # fmt: skip
+for name, summary, params, runner, single in SCENARIOS:
+    register(Scenario(name, "bench", summary, params, runner, single_joint_defaults=single))
+
+
+BENCH = "bench"
 
 
 @dataclass(frozen=True)
@@ -329,7 +366,7 @@ def run_damping(config: Config, progress=None) -> ScenarioResult:
     import dataclasses
 
     p: DampingParams = config.scenario
-    spring = config.springs[JOINT]
+    spring = config.springs[BENCH]
     tau0 = spring.tau0_nm
     cases = {}
     logs = {}
@@ -346,15 +383,15 @@ def run_damping(config: Config, progress=None) -> ScenarioResult:
     for name, params in runs:
         runner = run_fixed if name == "bench-fixed" else run_sine
         for label, damping in dampings.items():
-            springs = {JOINT: dataclasses.replace(spring, damping_nm_s_per_rad=damping)}
+            springs = {BENCH: dataclasses.replace(spring, damping_nm_s_per_rad=damping)}
             result = runner(dataclasses.replace(config, springs=springs, scenario=params))
             log = result.log
-            deflection = log[f"{JOINT}.spring_rad"]
+            deflection = log[f"{BENCH}.spring_rad"]
             cases[f"{name}/{label}"] = {
                 "damping_nm_s_per_rad": damping,
                 "switch_count": result.metrics["switch_count"],
                 "threshold_crossings": threshold_crossings(
-                    log[f"{JOINT}.tau_interaction_nm"], tau0
+                    log[f"{BENCH}.tau_interaction_nm"], tau0
                 ),
                 "hf_fraction": high_frequency_fraction(log["time_s"], deflection, p.hf_cutoff_hz),
             }
@@ -381,7 +418,7 @@ def _figure_damping(logs, dampings, tau0):
     for ax, name in zip(axes, ("bench-fixed", "bench-sine-disturbed"), strict=True):
         for label, damping in dampings.items():
             log = logs[(name, label)]
-            ax.plot(log["time_s"], np.degrees(log[f"{JOINT}.spring_rad"]),
+            ax.plot(log["time_s"], np.degrees(log[f"{BENCH}.spring_rad"]),
                     label=f"{label}: c = {damping} N m s/rad", lw=1.0)  # fmt: skip
         ax.set_ylabel("spring deflection [deg]")
         ax.set_title(name, fontsize=9)

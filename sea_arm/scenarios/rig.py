@@ -19,6 +19,7 @@ from ..config import Config, _check
 from ..presets import eq1_stiffness_nm_per_deg
 from ..simulation import AxisTorque, Recorder, Simulation
 from . import Scenario, ScenarioResult, register
+from .subject import held_joint_motion, static_defaults, subject_of
 
 MASS_KG = 0.050  # one mass (paper, sections 3.1 and 4.1)
 FLYWHEEL_RADIUS_M = 0.05  # load radius (paper)
@@ -31,7 +32,7 @@ class LoadTestParams:
     step_s: float = 1.5  # time between two masses [s]
     settle_s: float = 0.3  # after adding a mass, before watching for a yield [s]
     yield_deg: float = 2.0  # the output drifting this much after settling is a yield
-    max_masses: int = 80
+    max_masses: int = 200  # 4.9 N m: past every servo's maximum torque
 
     def __post_init__(self):
         for name in ("mass_g", "radius_m", "step_s", "yield_deg"):
@@ -44,26 +45,29 @@ class LoadTestParams:
         return self.mass_g / 1000.0 * 9.81 * self.radius_m
 
 
-def _mass_count_loader(params, count_at):
+def _mass_count_loader(params, count_at, spring_joint: str):
+    """The flywheel's masses: a known torque about ``spring_joint``'s axis on its output."""
     per_mass = params.torque_per_mass_nm
-    return AxisTorque("rig_spring", lambda t: per_mass * count_at(t), params.radius_m)
+    return AxisTorque(spring_joint, lambda t: per_mass * count_at(t), params.radius_m)
 
 
 def run_load_test(config: Config, progress=None) -> ScenarioResult:
     p: LoadTestParams = config.scenario
+    subject = subject_of(config)
+    j = subject.joint
     held = 0
     yielded = False
-    with Simulation(config) as sim:
-        sim.reset({"rig": 0.0})
+    with Simulation(config, subject.held) as sim:
+        sim.reset(subject.pose(0.0))
         masses = {"n": 0}
-        sim.loads.append(_mass_count_loader(p, lambda t: masses["n"]))
+        sim.loads.append(_mass_count_loader(p, lambda t: masses["n"], subject.spring))
         recorder = Recorder()
         for n in range(1, p.max_masses + 1):
             masses["n"] = n
             sim.run(p.settle_s, None, recorder)
-            after_settle = sim.robot.arm_angles()["rig"]
+            after_settle = sim.robot.arm_angles()[j]
             sim.run(p.step_s - p.settle_s, None, recorder)
-            drift = abs(sim.robot.arm_angles()["rig"] - after_settle)
+            drift = abs(sim.robot.arm_angles()[j] - after_settle)
             if progress is not None:
                 progress(n / p.max_masses)
             if drift > math.radians(p.yield_deg):
@@ -72,6 +76,9 @@ def run_load_test(config: Config, progress=None) -> ScenarioResult:
             held = n
     tmax = held * p.torque_per_mass_nm
     metrics = {
+        "joint": j,
+        "servo": config.servos[j].model,
+        "servo_max_torque_nm": config.servos[j].max_torque_nm,
         "masses_held": held,
         "yielded": yielded,
         "torque_per_mass_nm": p.torque_per_mass_nm,
@@ -81,7 +88,8 @@ def run_load_test(config: Config, progress=None) -> ScenarioResult:
         "paper_kd_nm_per_deg": 0.064,
     }
     log = recorder.arrays()
-    return ScenarioResult(metrics, log, {"load_test": _figure_load_test(log, p, held)})
+    metrics.update(held_joint_motion(log, subject))
+    return ScenarioResult(metrics, log, {"load_test": _figure_load_test(log, p, held, j)})
 
 
 @dataclass(frozen=True)
@@ -110,27 +118,30 @@ def fit_line(x: np.ndarray, y: np.ndarray) -> tuple[float, float, float]:
 
 def run_stiffness(config: Config, progress=None) -> ScenarioResult:
     p: StiffnessParams = config.scenario
-    ks_model = config.springs["rig"].ks_nm_per_deg
+    subject = subject_of(config)
+    j = subject.joint
+    ks_model = config.springs[j].ks_nm_per_deg
     steps = int(ks_model * p.range_deg / p.torque_per_mass_nm + 1e-9)
     torques, deflections = [0.0], []
-    with Simulation(config) as sim:
-        sim.reset({"rig": 0.0})
+    with Simulation(config, subject.held) as sim:
+        sim.reset(subject.pose(0.0))
         masses = {"n": 0}
-        sim.loads.append(_mass_count_loader(p, lambda t: masses["n"]))
+        sim.loads.append(_mass_count_loader(p, lambda t: masses["n"], subject.spring))
         recorder = Recorder()
         sim.run(p.step_s, None, recorder)
-        deflections.append(sim.robot.last_readings["rig"].spring_rad)
+        deflections.append(sim.robot.last_readings[j].spring_rad)
         for n in range(1, steps + 1):
             masses["n"] = n
             sim.run(p.step_s, None, recorder)
             torques.append(n * p.torque_per_mass_nm)
-            deflections.append(sim.robot.last_readings["rig"].spring_rad)  # encoder reading
+            deflections.append(sim.robot.last_readings[j].spring_rad)  # encoder reading
             if progress is not None:
                 progress(n / steps)
     deflection_deg = np.degrees(deflections)
     torque = np.asarray(torques)
     slope, intercept, r2 = fit_line(deflection_deg, torque)
     metrics = {
+        "joint": j,
         "ks_fit_nm_per_deg": slope,
         "ks_model_nm_per_deg": ks_model,
         "fit_error_percent": 100.0 * (slope - ks_model) / ks_model,
@@ -143,18 +154,20 @@ def run_stiffness(config: Config, progress=None) -> ScenarioResult:
         "paper_ksim_nm_per_deg": 0.0656,
     }
     figure = _figure_stiffness(deflection_deg, torque, slope, intercept, r2, ks_model)
-    return ScenarioResult(metrics, recorder.arrays(), {"stiffness": figure})
+    log = recorder.arrays()
+    metrics.update(held_joint_motion(log, subject))
+    return ScenarioResult(metrics, log, {"stiffness": figure})
 
 
-def _figure_load_test(log, p: LoadTestParams, held: int):
+def _figure_load_test(log, p: LoadTestParams, held: int, j: str):
     import matplotlib.pyplot as plt
 
     fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
     t = log["time_s"]
-    ax1.plot(t, np.degrees(log["rig.arm_rad"]), label="output angle")
+    ax1.plot(t, np.degrees(log[f"{j}.arm_rad"]), label="output angle")
     ax1.set_ylabel("angle [deg]")
     ax1.legend(loc="upper left")
-    ax2.plot(t, -log["rig.servo_torque_nm"], label="servo torque against the load")
+    ax2.plot(t, -log[f"{j}.servo_torque_nm"], label="servo torque against the load")
     ax2.axhline(held * p.torque_per_mass_nm, color="k", ls="--", lw=0.8,
                 label=f"T_max = {held} masses = {held * p.torque_per_mass_nm:.3f} N m")  # fmt: skip
     ax2.set_xlabel("time [s]")
@@ -188,6 +201,7 @@ register(
         params_type=LoadTestParams,
         run=run_load_test,
         defaults={"controller": {"mode": "rigid"}},
+        single_joint_defaults=static_defaults,
     )
 )
 register(
@@ -198,5 +212,6 @@ register(
         params_type=StiffnessParams,
         run=run_stiffness,
         defaults={"controller": {"mode": "sea-pid"}},
+        single_joint_defaults=static_defaults,
     )
 )
