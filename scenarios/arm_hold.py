@@ -5,7 +5,8 @@ Try: python scenarios/arm_hold.py --set estimator.gravity=false   (the estimate 
      python scenarios/arm_hold.py --set 'probe.hand_force_n=[0, 0, -2]'   (compare with J^T F)
 
 Results (config.toml, metrics.json, log.npz, figures) go to
-runs/arm-hold/ unless --out says otherwise. Copy this file to build your own experiment: change the configuration below.
+runs/arm-hold/ unless --out says otherwise.
+Copy this file to build your own experiment: change the configuration below.
 """
 
 import sys

@@ -4,7 +4,8 @@ the default spring damping and without it.
 Try: python scenarios/bench_damping.py --set scenario.compare_damping_nm_s_per_rad=0.1
 
 Results (config.toml, metrics.json, log.npz, figures) go to
-runs/bench-damping/ unless --out says otherwise. Copy this file to build your own experiment: change the configuration below.
+runs/bench-damping/ unless --out says otherwise.
+Copy this file to build your own experiment: change the configuration below.
 """
 
 import sys

@@ -3,7 +3,8 @@
 Try: python scenarios/bench_fixed.py --set springs.bench.tau0_nm=0.3 --set controller.mode=rigid
 
 Results (config.toml, metrics.json, log.npz, figures) go to
-runs/bench-fixed/ unless --out says otherwise. Copy this file to build your own experiment: change the configuration below.
+runs/bench-fixed/ unless --out says otherwise.
+Copy this file to build your own experiment: change the configuration below.
 """
 
 import sys

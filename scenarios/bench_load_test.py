@@ -4,7 +4,8 @@ T_max and, by eq. 1, the target spring stiffness Kd.
 Try: python scenarios/bench_load_test.py --set servos.rig.supply_v=14.8
 
 Results (config.toml, metrics.json, log.npz, figures) go to
-runs/bench-load-test/ unless --out says otherwise. Copy this file to build your own experiment: change the configuration below.
+runs/bench-load-test/ unless --out says otherwise.
+Copy this file to build your own experiment: change the configuration below.
 """
 
 import sys

@@ -3,7 +3,8 @@
 Try: python scenarios/bench_sine.py --set scenario.speed_fraction=1.0
 
 Results (config.toml, metrics.json, log.npz, figures) go to
-runs/bench-sine/ unless --out says otherwise. Copy this file to build your own experiment: change the configuration below.
+runs/bench-sine/ unless --out says otherwise.
+Copy this file to build your own experiment: change the configuration below.
 """
 
 import sys

@@ -4,7 +4,8 @@ yields and stays under the 210 deg limit, then converges back.
 Try: python scenarios/bench_sine_disturbed.py --set 'scenario.push_force_n=[5.0]'
 
 Results (config.toml, metrics.json, log.npz, figures) go to
-runs/bench-sine-disturbed/ unless --out says otherwise. Copy this file to build your own experiment: change the configuration below.
+runs/bench-sine-disturbed/ unless --out says otherwise.
+Copy this file to build your own experiment: change the configuration below.
 """
 
 import sys

@@ -4,7 +4,8 @@ through the 0.3 deg encoder; least-squares stiffness and R^2.
 Try: python scenarios/bench_stiffness.py --set sensors.encoder_resolution_deg=1.0
 
 Results (config.toml, metrics.json, log.npz, figures) go to
-runs/bench-stiffness/ unless --out says otherwise. Copy this file to build your own experiment: change the configuration below.
+runs/bench-stiffness/ unless --out says otherwise.
+Copy this file to build your own experiment: change the configuration below.
 """
 
 import sys
