@@ -91,6 +91,7 @@ def run_scenario(
     if result.log:
         np.savez_compressed(out / "log.npz", **result.log)
     for stem, figure in result.figures.items():
+        figure = figure() if callable(figure) else figure  # figures may be built lazily
         figure.savefig(out / f"{stem}.png", dpi=110, bbox_inches="tight")
         import matplotlib.pyplot as plt
 

@@ -126,6 +126,11 @@ class Recorder:
                 self.add(f"{name}.spring_torque_nm", -robot.springs[name].torque(deflection, 0.0))
                 self.add(f"{name}.tau_interaction_nm", reading.tau_interaction_nm)
 
+        for load in sim.loads:
+            record = getattr(load, "record", None)
+            if record is not None:
+                record(self)
+
     def arrays(self) -> dict[str, np.ndarray]:
         return {k: np.asarray(v, dtype=float) for k, v in self.columns.items()}
 

@@ -13,7 +13,8 @@ from ..errors import ConfigError
 class ScenarioResult:
     metrics: dict[str, Any]
     log: dict[str, Any] = field(default_factory=dict)  # name -> numpy array
-    figures: dict[str, Any] = field(default_factory=dict)  # file stem -> matplotlib Figure
+    # file stem -> matplotlib Figure, or a callable returning one (built only when saved)
+    figures: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -50,4 +51,4 @@ def all_scenarios() -> list[Scenario]:
 
 
 def _load_all() -> None:
-    from . import arm_hold, bench, rig  # noqa: F401  (each registers itself)
+    from . import arm_hold, bench, rig, social  # noqa: F401  (each registers itself)

@@ -1,0 +1,384 @@
+"""The arm's social scenarios: ``handshake``, ``handshake-tug``, ``wave``, ``wave-bump``,
+``wave-hold``. A threshold-switching controller runs on every SEA joint; the metrics are
+:mod:`sea_arm.safety`'s.
+
+Defaults and their sources:
+
+- handshake timing: reach 0.92 s, contact 1.96 s, return 0.75 s, main shake 1.3 s (Cabibihan et
+  al., Front. Robot. AI 2022); partners synchronise near 4 Hz (Melnyk, Borysenko & Henaff, AIM
+  2014); the shake amplitude (a few cm) and the target height are modelling choices;
+- the hand's endpoint impedance: stiffness 200-1000 N/m, damping 5-30 N s/m (Mussa-Ivaldi et al.
+  1985; Tsuji et al. 1995): defaults 400 N/m and 15 N s/m;
+- the bump: a lower-arm capsule with the ISO/TS 15066 effective mass 2 kg and spring constant
+  40 N/mm;
+- the wave: about 1 Hz, three cycles (a modelling choice for a friendly wave).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import Config, _check
+from ..gestures import ArmIK, GestureTrajectory, check_speeds
+from ..human import BumpBody, HandCoupling, pull_profile, shake_motion
+from ..safety import ISO_BODY_MODEL, safety_metrics
+from ..simulation import Recorder, Simulation
+from . import Scenario, ScenarioResult, register
+
+# At gesture speed the shoulder's inertial torque reaches 0.60 N m, over its 0.5 N m threshold:
+# a gravity-only estimate reads it as a push (5 false switches in "wave"). The estimator's
+# inertial term, on angles low-pass filtered at 5 Hz, brings it to 0.33 N m and no false switch
+# (at 10 Hz the differentiated encoder noise is larger than the effect).
+ARM_DEFAULTS = {"estimator": {"inertial": True, "velocity_filter_hz": 5.0}}
+
+REST_DEG = {"shoulder_pitch": 5.0, "shoulder_roll": 5.0, "upper_arm_yaw": 0.0, "elbow": 15.0}
+HANDSHAKE_SEED = {"shoulder_pitch": 0.4, "shoulder_roll": 0.1, "upper_arm_yaw": 0.0, "elbow": 1.2}
+WAVE_SEED_DEG = {
+    "shoulder_pitch": 30.0,
+    "shoulder_roll": 60.0,
+    "upper_arm_yaw": 0.0,
+    "elbow": 100.0,
+}
+FOREARM_GRIP_M = (0.0, 0.0, -0.12)  # where a person grabs the forearm, in its frame [m]
+
+# physical ranges of the person's parameters (refused outside them)
+GRIP_STIFFNESS_RANGE = (100.0, 3000.0)  # [N/m]
+GRIP_DAMPING_RANGE = (1.0, 80.0)  # [N s/m]
+SHAKE_FREQUENCY_RANGE = (0.5, 8.0)  # [Hz]
+SHAKE_AMPLITUDE_RANGE = (0.0, 0.10)  # [m]
+TUG_FORCE_MAX_N = 100.0
+
+
+def _in(key, value, bounds, unit):
+    _check(
+        bounds[0] <= value <= bounds[1],
+        key,
+        value,
+        f"within the physical range {bounds[0]}-{bounds[1]} {unit}",
+    )
+
+
+@dataclass(frozen=True)
+class PersonParams:
+    grip_stiffness_n_per_m: float = 400.0
+    grip_damping_n_s_per_m: float = 15.0
+    grasp_s: float = 0.15  # grip ramp [s] (modelling choice)
+    release_s: float = 0.15
+
+    def check_person(self):
+        _in("grip_stiffness_n_per_m", self.grip_stiffness_n_per_m, GRIP_STIFFNESS_RANGE, "N/m")
+        _in("grip_damping_n_s_per_m", self.grip_damping_n_s_per_m, GRIP_DAMPING_RANGE, "N s/m")
+        for name in ("grasp_s", "release_s"):
+            _check(getattr(self, name) > 0, name, getattr(self, name), "must be > 0")
+
+
+@dataclass(frozen=True)
+class HandshakeParams(PersonParams):
+    target_m: tuple[float, float, float] = (0.30, -0.20, 0.85)  # palm, world [m]
+    reach_s: float = 0.92
+    pre_contact_s: float = 0.3  # the robot holds the pose before the person grips [s]
+    contact_s: float = 1.96
+    return_s: float = 0.75
+    rest_s: float = 2.0  # after the return; recovery is measured here [s]
+    shake_frequency_hz: float = 4.0
+    shake_amplitude_m: float = 0.02
+    shake_duration_s: float = 1.3
+    shake_delay_s: float = 0.25  # from the grip to the start of the shake [s]
+    tug_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)  # world axes [N]
+    tug_start_s: float = 0.4  # after the grip [s]
+    tug_rise_s: float = 0.2
+    tug_hold_s: float = 0.6
+    tug_release_s: float = 0.2
+
+    def __post_init__(self):
+        self.check_person()
+        for name in ("reach_s", "contact_s", "return_s", "tug_rise_s", "tug_release_s"):
+            _check(getattr(self, name) > 0, name, getattr(self, name), "must be > 0")
+        for name in ("pre_contact_s", "rest_s", "shake_delay_s", "tug_start_s", "tug_hold_s"):
+            _check(getattr(self, name) >= 0, name, getattr(self, name), "must be >= 0")
+        _in("shake_frequency_hz", self.shake_frequency_hz, SHAKE_FREQUENCY_RANGE, "Hz")
+        _in("shake_amplitude_m", self.shake_amplitude_m, SHAKE_AMPLITUDE_RANGE, "m")
+        _check(
+            self.shake_delay_s + self.shake_duration_s <= self.contact_s,
+            "shake_duration_s",
+            self.shake_duration_s,
+            "so that shake_delay_s + shake_duration_s <= contact_s",
+        )
+        _check(
+            math.dist(self.tug_force_n, (0, 0, 0)) <= TUG_FORCE_MAX_N,
+            "tug_force_n",
+            list(self.tug_force_n),
+            f"at most {TUG_FORCE_MAX_N} N (a person's pull)",
+        )
+        end = self.tug_start_s + self.tug_rise_s + self.tug_hold_s + self.tug_release_s
+        _check(
+            end <= self.contact_s or not any(self.tug_force_n),
+            "tug_start_s",
+            self.tug_start_s,
+            "so that the tug ends within contact_s",
+        )
+
+
+@dataclass(frozen=True)
+class HandshakeTugParams(HandshakeParams):
+    # a firm pull towards the person and down, 5.8 N: about 1.3 N m at the elbow, six times its
+    # threshold and more than its MX-28 can hold (the rigid arm's elbow servo saturates)
+    tug_force_n: tuple[float, float, float] = (5.0, 0.0, -3.0)
+
+
+@dataclass(frozen=True)
+class WaveParams(PersonParams):
+    center_m: tuple[float, float, float] = (0.12, -0.34, 1.25)  # raised palm, world [m]
+    side_m: float = 0.05  # palm excursion to each side [m]
+    frequency_hz: float = 1.0
+    cycles: int = 3
+    raise_s: float = 1.2
+    lower_s: float = 1.2
+    rest_s: float = 2.0
+    # the person: "hold" grabs the forearm, "bump" knocks into it, "" nobody
+    hold_start_s: float = 1.0  # after the wave starts [s]
+    hold_duration_s: float = 1.0
+    bump_at_s: float = 1.0  # when the bump reaches the forearm, after the wave starts [s]:
+    # mid-swing, where the forearm moves fastest
+    bump_speed_m_s: float = 0.5  # the person's arm [m/s]
+    bump_mass_kg: float = ISO_BODY_MODEL["lower arm"][1]
+    bump_stiffness_n_per_m: float = ISO_BODY_MODEL["lower arm"][0]
+
+    def __post_init__(self):
+        self.check_person()
+        _check(0 < self.side_m <= 0.15, "side_m", self.side_m, "in (0, 0.15] m")
+        _check(self.cycles >= 1, "cycles", self.cycles, "an integer >= 1")
+        _in("frequency_hz", self.frequency_hz, (0.1, 3.0), "Hz")
+        for name in ("raise_s", "lower_s", "hold_duration_s"):
+            _check(getattr(self, name) > 0, name, getattr(self, name), "must be > 0")
+        _in("bump_speed_m_s", self.bump_speed_m_s, (0.0, 3.0), "m/s")
+        _in("bump_mass_kg", self.bump_mass_kg, (0.1, 40.0), "kg")
+        _check(
+            self.bump_stiffness_n_per_m > 0,
+            "bump_stiffness_n_per_m",
+            self.bump_stiffness_n_per_m,
+            "must be > 0",
+        )
+
+
+def _rest() -> dict[str, float]:
+    return {name: math.radians(v) for name, v in REST_DEG.items()}
+
+
+def handshake_trajectory(sim: Simulation, p: HandshakeParams) -> GestureTrajectory:
+    ik = ArmIK(sim.model)
+    pose = ik.solve(p.target_m, HANDSHAKE_SEED, "scenario.target_m")
+    trajectory = GestureTrajectory(_rest())
+    trajectory.move(pose, p.reach_s, "scenario.reach_s").hold(p.pre_contact_s)
+    trajectory.mark("grip")
+    trajectory.hold(p.contact_s)
+    trajectory.mark("release")
+    trajectory.move(_rest(), p.return_s, "scenario.return_s").hold(p.rest_s)
+    trajectory.speed_fractions = check_speeds(trajectory, sim.robot.servos)
+    return trajectory
+
+
+def wave_trajectory(sim: Simulation, p: WaveParams) -> GestureTrajectory:
+    ik = ArmIK(sim.model)
+    seed = {n: math.radians(v) for n, v in WAVE_SEED_DEG.items()}
+    center = ik.solve(p.center_m, seed, "scenario.center_m")
+    side_a = ik.solve(np.add(p.center_m, (0, p.side_m, 0)), center, "scenario.side_m")
+    side_b = ik.solve(np.add(p.center_m, (0, -p.side_m, 0)), center, "scenario.side_m")
+    trajectory = GestureTrajectory(_rest())
+    trajectory.move(center, p.raise_s, "scenario.raise_s")
+    trajectory.mark("wave")
+    trajectory.oscillate(side_a, side_b, p.frequency_hz, p.cycles, "scenario.frequency_hz")
+    trajectory.mark("wave_end")
+    trajectory.move(_rest(), p.lower_s, "scenario.lower_s").hold(p.rest_s)
+    trajectory.speed_fractions = check_speeds(trajectory, sim.robot.servos)
+    return trajectory
+
+
+def _run(config: Config, progress, build, person, region, grip_key=None):
+    p = config.scenario
+    with Simulation(config) as sim:
+        trajectory = build(sim, p)
+        sim.reset(trajectory(0.0)[0])
+        load = person(sim, p, trajectory)
+        if load is not None:
+            sim.loads.append(load)
+        recorder = Recorder()
+        chunks = 20
+        for k in range(chunks):
+            sim.run(trajectory.duration_s / chunks, trajectory, recorder)
+            if progress is not None:
+                progress((k + 1) / chunks)
+        log = recorder.arrays()
+        grip = trajectory.marks.get(grip_key) if grip_key else None
+        target = getattr(p, "target_m", None)
+        metrics = safety_metrics(log, sim.robot, region, grip, target)
+        metrics["gesture_marks_s"] = trajectory.marks
+        metrics["gesture_duration_s"] = trajectory.duration_s
+        metrics["peak_speed_fraction"] = trajectory.speed_fractions
+        robot = sim.robot
+    return ScenarioResult(metrics, log, {"safety": lambda: _figure(log, robot, metrics, config)})
+
+
+def _hand_person(sim, p: HandshakeParams, trajectory):
+    grip = trajectory.marks["grip"]
+    shake = shake_motion(
+        grip + p.shake_delay_s, p.shake_duration_s, p.shake_frequency_hz, p.shake_amplitude_m
+    )
+    tug = pull_profile(
+        grip + p.tug_start_s, p.tug_rise_s, p.tug_hold_s, p.tug_release_s, tuple(p.tug_force_n)
+    )
+    return HandCoupling(
+        "palm",
+        (0.0, 0.0, 0.0),
+        grip,
+        grip + p.contact_s,
+        p.grasp_s,
+        p.release_s,
+        p.grip_stiffness_n_per_m,
+        p.grip_damping_n_s_per_m,
+        shake,
+        tug,
+    )
+
+
+def _nobody(sim, p, trajectory):
+    return None
+
+
+def _hold_person(sim, p: WaveParams, trajectory):
+    start = trajectory.marks["wave"] + p.hold_start_s
+    return HandCoupling(
+        "forearm_link",
+        FOREARM_GRIP_M,
+        start,
+        start + p.hold_duration_s,
+        p.grasp_s,
+        p.release_s,
+        p.grip_stiffness_n_per_m,
+        p.grip_damping_n_s_per_m,
+    )
+
+
+def _bump_person(sim, p: WaveParams, trajectory):
+    """Aim a lower-arm capsule at where the nominal forearm will be at ``bump_at_s``, moving
+    against the wave's direction there."""
+    model = sim.model
+    hit_s = trajectory.marks["wave"] + p.bump_at_s
+    refs, vels = trajectory(hit_s)
+    positions = {model.servo_joints[n]: v for n, v in refs.items()}
+    q = model.q_from_dict(positions)
+    jac = model.frame_jacobian_translation(q, "forearm_link")
+    point = model.frame_position(q, "forearm_link")
+    # the grip point, 0.12 m along the forearm
+    tip = model.frame_position(q, "hand_link")
+    target = point + (tip - point) * (-FOREARM_GRIP_M[2] / float(np.linalg.norm(tip - point)))
+    qd = model.q_from_dict({model.servo_joints[n]: v for n, v in vels.items()})
+    arm_velocity = jac @ qd
+    speed = float(np.linalg.norm(arm_velocity))
+    # head-on against the forearm's motion; from the front if the forearm is (nearly) still
+    direction = -arm_velocity / speed if speed > 0.05 else np.array([-1.0, 0.0, 0.0])
+    approach_s = 0.3
+    start = target - direction * (p.bump_speed_m_s * approach_s + 0.06)
+    k = p.bump_stiffness_n_per_m
+    damping = 2.0 * 0.3 * math.sqrt(k * p.bump_mass_kg)  # a soft-tissue contact, damping ratio 0.3
+    return BumpBody(
+        p.bump_mass_kg,
+        0.04,
+        0.20,
+        tuple(start),
+        tuple(direction * p.bump_speed_m_s),
+        hit_s - approach_s,
+        k,
+        damping,
+    )
+
+
+def _figure(log, robot, metrics, config):
+    import matplotlib.pyplot as plt
+
+    t = log["time_s"]
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for name in robot.springs:
+        axes[0].plot(t, log[f"{name}.tau_interaction_nm"], label=f"{name} tau_int")
+        tau0 = config.springs[name].tau0_nm
+        axes[0].axhline(tau0, ls="--", lw=0.6, color="gray")
+        axes[0].axhline(-tau0, ls="--", lw=0.6, color="gray")
+        on = log[f"{name}.mode"] > 0
+        axes[0].fill_between(t, -tau0, tau0, where=on, alpha=0.12, step="mid")
+    axes[0].set_ylabel("torque [N m]")
+    axes[0].legend(fontsize=7, loc="upper right")
+    axes[0].set_title(f"{config.controller.mode}: interaction estimate, +-tau0 (dashed)")
+    for name in robot.servo_names:
+        axes[1].plot(t, np.abs(log[f"{name}.servo_torque_nm"]), label=name, lw=0.9)
+    axes[1].set_ylabel("|servo torque| [N m]")
+    axes[1].legend(fontsize=7, loc="upper right")
+    axes[2].plot(t, log.get("human.force_n", np.zeros_like(t)), color="tab:red")
+    iso = metrics["iso15066"]
+    axes[2].set_ylabel("contact force [N]")
+    axes[2].set_xlabel("time [s]")
+    axes[2].set_title(
+        f"peak {iso['peak_force_n']:.1f} N; ISO/TS 15066 {iso['body_region']} "
+        f"limit {iso['quasi_static_limit_n']:.0f} N",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    return fig
+
+
+def run_handshake(config, progress=None):
+    return _run(config, progress, handshake_trajectory, _hand_person, "hand", "grip")
+
+
+def run_wave(config, progress=None):
+    return _run(config, progress, wave_trajectory, _nobody, "lower arm")
+
+
+def run_wave_hold(config, progress=None):
+    return _run(config, progress, wave_trajectory, _hold_person, "lower arm")
+
+
+def run_wave_bump(config, progress=None):
+    return _run(config, progress, wave_trajectory, _bump_person, "lower arm")
+
+
+def run_handshake_untouched(config, progress=None):
+    return _run(config, progress, handshake_trajectory, _nobody, "hand", "grip")
+
+
+for name, summary, params, runner in (
+    (
+        "handshake",
+        "reach, a person grips and shakes (4 Hz, 2 cm), return",
+        HandshakeParams,
+        run_handshake,
+    ),
+    (
+        "handshake-tug",
+        "the handshake with a 5.8 N pull during the grip",
+        HandshakeTugParams,
+        run_handshake,
+    ),
+    (
+        "handshake-nominal",
+        "the handshake gesture with nobody touching (false switches)",
+        HandshakeParams,
+        run_handshake_untouched,
+    ),
+    ("wave", "raise the hand and wave (1 Hz, 3 cycles), nobody touching", WaveParams, run_wave),
+    (
+        "wave-hold",
+        "a person grabs the waving forearm for 1 s, then lets go",
+        WaveParams,
+        run_wave_hold,
+    ),
+    (
+        "wave-bump",
+        "a person's forearm (2 kg, 0.5 m/s) knocks into the waving forearm",
+        WaveParams,
+        run_wave_bump,
+    ),
+):
+    register(Scenario(name, "arm", summary, params, runner, defaults=ARM_DEFAULTS))

@@ -1,0 +1,98 @@
+"""Safety metrics against hand-computed cases on a synthetic log."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sea_arm.config import default_config
+from sea_arm.safety import iso15066, safety_metrics
+from sea_arm.simulation import Simulation
+
+DT = 0.01
+
+
+@pytest.fixture(scope="module")
+def robot():
+    with Simulation(default_config("arm")) as sim:
+        yield sim.robot
+
+
+def synthetic_log(robot, n=400):
+    """4 s at rest in the zero pose; contact from 1.0 to 2.0 s."""
+    t = np.arange(n) * DT
+    log = {"time_s": t}
+    for name in robot.servo_names:
+        for key in ("arm_rad", "motor_rad", "reference_rad", "reference_modified_rad", "goal_rad"):
+            log[f"{name}.{key}"] = np.zeros(n)
+        log[f"{name}.mode"] = np.zeros(n)
+        log[f"{name}.servo_torque_nm"] = np.zeros(n)
+        if name in robot.springs:
+            log[f"{name}.spring_rad"] = np.zeros(n)
+            log[f"{name}.spring_torque_nm"] = np.zeros(n)
+            log[f"{name}.tau_interaction_nm"] = np.zeros(n)
+    touching = (t >= 1.0) & (t < 2.0)
+    log["human.touching"] = touching.astype(float)
+    log["human.force_n"] = np.where(touching, 10.0, 0.0)
+    return log
+
+
+def test_switches_compensation_time_and_false_switches(robot):
+    log = synthetic_log(robot)
+    mode = log["elbow.mode"]
+    mode[120:150] = 1  # during contact: 0.3 s
+    mode[205:210] = 1  # 0.05 s after the release: allowed (the spring unloads)
+    mode[300:320] = 1  # nobody touching: a false switch
+    log["elbow.servo_torque_nm"][50] = 0.5
+    m = safety_metrics(log, robot, "hand")
+    assert m["switch_count"]["elbow"] == 3
+    assert m["false_switches"]["elbow"] == 1
+    assert m["time_in_compensation_s"]["elbow"] == pytest.approx((30 + 5 + 20) * DT)
+    assert m["peak_servo_torque_nm"]["elbow"] == 0.5
+    assert m["false_switches"]["shoulder_pitch"] == 0
+
+
+def test_overload_is_a_saturation_that_lasts(robot):
+    log = synthetic_log(robot)
+    cap = robot.servos["elbow"].max_torque_nm
+    log["elbow.servo_torque_nm"][100] = -cap  # one sample: 10 ms, shorter than 20 ms
+    assert not safety_metrics(log, robot, "hand")["servo_overload"]["elbow"]
+    log["elbow.servo_torque_nm"][200:203] = cap  # 30 ms at the cap
+    assert safety_metrics(log, robot, "hand")["servo_overload"]["elbow"]
+
+
+def test_contact_force_and_iso_margin(robot):
+    m = safety_metrics(synthetic_log(robot), robot, "hand")
+    assert m["peak_contact_force_n"] == 10.0
+    assert m["iso15066"]["quasi_static_limit_n"] == 140.0  # ISO/TS 15066 hand/fingers
+    assert m["iso15066"]["transient_limit_n"] == 280.0
+    assert m["iso15066"]["margin"] == pytest.approx(14.0)
+    assert iso15066("lower arm", 320.0)["transient_margin"] == pytest.approx(1.0)
+
+
+def test_spring_peaks_limits_and_tracking(robot):
+    log = synthetic_log(robot)
+    log["elbow.spring_rad"][10] = math.radians(-4.0)
+    log["elbow.spring_torque_nm"][10] = 0.26
+    lower = robot.model.position_limits["elbow_motor"][0]
+    log["elbow.motor_rad"][330:335] = lower - math.radians(2)  # 5 samples beyond the limit
+    log["shoulder_roll.arm_rad"][:] = math.radians(1.0)  # 1 deg tracking error everywhere
+    m = safety_metrics(log, robot, "hand")
+    assert m["peak_spring_deflection_deg"]["elbow"] == pytest.approx(4.0)
+    assert m["peak_spring_torque_nm"]["elbow"] == 0.26
+    assert m["joint_limit_violations"]["elbow"] == 5
+    assert m["tracking_rms_deg"]["shoulder_roll"] == pytest.approx(1.0)
+
+
+def test_recovery_time_from_the_palm_back_within_two_cm(robot):
+    log = synthetic_log(robot)
+    # the elbow displaced after the release (t = 2.0 s) until 2.5 s: the palm is 0.23 m from
+    # the elbow axis, so 10 deg moves it 4 cm, 3 deg 1.2 cm (inside 2 cm)
+    t = log["time_s"]
+    log["elbow.motor_rad"][(t >= 1.5) & (t < 2.5)] = math.radians(10.0)
+    log["elbow.motor_rad"][(t >= 2.5) & (t < 2.8)] = math.radians(3.0)
+    m = safety_metrics(log, robot, "hand", grip_time_s=1.0, target_m=(0.0, -0.2, 0.53))
+    assert m["recovery_time_s"] == pytest.approx(0.5)
+    assert m["hand_position_error_m"] == pytest.approx(0.0, abs=0.002)  # zero pose: palm there
