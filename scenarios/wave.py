@@ -1,0 +1,16 @@
+"""`wave`: raise the hand and wave (1 Hz, 3 cycles), nobody touching.
+
+Try: python scenarios/wave.py --set controller.mode=rigid   (the same person, a rigid arm)
+
+Results (config.toml, metrics.json, log.npz, figures) go to
+runs/wave/ unless --out says otherwise.
+Copy this file to build your own experiment: change the configuration below.
+"""
+
+import sys
+
+from sea_arm.cli import main
+
+if __name__ == "__main__":
+    # Any key of the resolved config.toml can be given here, e.g. "--set", "seed=3".
+    sys.exit(main(["run", "wave", *sys.argv[1:]]))
