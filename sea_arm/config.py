@@ -284,7 +284,8 @@ class Config:
                     spring.tau0_nm < servo.max_torque_nm,
                     f"springs.{name}.tau0_nm",
                     spring.tau0_nm,
-                    f"must be below the {servo.model}'s maximum torque {servo.max_torque_nm:.3f} N m",
+                    f"must be below the {servo.model}'s maximum torque "
+                    f"{servo.max_torque_nm:.3f} N m",
                 )
 
 
