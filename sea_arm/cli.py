@@ -110,6 +110,22 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def cmd_seaify(args) -> int:
+    from .seaify import DEFAULT_PRESET, seaify
+
+    joints = {}
+    for item in args.joint:
+        name, _, preset = item.partition("=")
+        joints[name] = preset or DEFAULT_PRESET
+    used = seaify(args.urdf, joints, args.out, args.presets)
+    for name, preset in used.items():
+        print(f"{name}: {name}_motor -> {name}_hub -> {name}_spring "
+              f"({preset.servo.model}, Ks {preset.spring.ks_nm_per_deg} N m/deg)")  # fmt: skip
+    out = Path(args.out)
+    print(f"wrote {out} and {out.with_suffix('.sea.toml')}")
+    return 0
+
+
 def cmd_bench(args) -> int:
     from .bench import run_benchmark
 
@@ -151,6 +167,20 @@ def build_parser() -> argparse.ArgumentParser:
     comp.add_argument("--seed", type=int)
     comp.add_argument("--quiet", action="store_true")
     comp.set_defaults(func=cmd_compare)
+
+    sea = sub.add_parser("seaify", help="turn revolute joints of a URDF into SEAs")
+    sea.add_argument("urdf", help="input URDF")
+    sea.add_argument(
+        "--joint",
+        action="append",
+        required=True,
+        metavar="NAME[=PRESET]",
+        help="a revolute joint to turn into an SEA; presets: mx28-tpu (default, "
+        "the paper's), mx64-eq1, mx106-eq1, mx106-full, or a table of --presets",
+    )
+    sea.add_argument("--presets", help="TOML file of presets (see sea_arm/seaify.py)")
+    sea.add_argument("--out", required=True, help="output URDF")
+    sea.set_defaults(func=cmd_seaify)
 
     demo = sub.add_parser("demo", help="run every scenario with its defaults into runs/demo/")
     demo.add_argument("--out")

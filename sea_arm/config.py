@@ -30,6 +30,7 @@ from .presets import (
 )
 
 CONTROLLER_MODES = ("sea-hybrid", "sea-pid", "rigid")
+CUSTOM_ROBOT = "custom"  # a user's URDF (sea_arm.attach): joint names checked against the model
 
 
 def _check(ok: bool, key: str, value: object, expected: str) -> None:
@@ -244,7 +245,24 @@ class Config:
     scenario: Any = None
 
     def __post_init__(self):
-        _check(self.robot in ROBOTS, "robot", self.robot, f"one of {', '.join(ROBOTS)}")
+        _check(
+            self.robot in ROBOTS or self.robot == CUSTOM_ROBOT,
+            "robot",
+            self.robot,
+            f"one of {', '.join(ROBOTS)}, or '{CUSTOM_ROBOT}'",
+        )
+        for name, spring in self.springs.items():
+            servo = self.servos.get(name)
+            if servo is not None:
+                _check(
+                    spring.tau0_nm < servo.max_torque_nm,
+                    f"springs.{name}.tau0_nm",
+                    spring.tau0_nm,
+                    f"must be below the {servo.model}'s maximum torque "
+                    f"{servo.max_torque_nm:.3f} N m",
+                )
+        if self.robot == CUSTOM_ROBOT:  # attached to a user's URDF: SeaRobot checks the names
+            return
         preset = ROBOTS[self.robot]
         seas = set(preset.default_ks_nm_per_deg)
         joint = self.arm.single_joint
@@ -271,22 +289,13 @@ class Config:
                 name,
                 f"a servo joint of '{self.robot}': {', '.join(preset.servo_models)}",
             )
-        for name, spring in self.springs.items():
+        for name in self.springs:
             _check(
                 name in seas,
                 f"springs.{name}",
                 name,
                 f"an SEA joint of '{self.robot}': {', '.join(sorted(seas))}",
             )
-            servo = self.servos.get(name)
-            if servo is not None:
-                _check(
-                    spring.tau0_nm < servo.max_torque_nm,
-                    f"springs.{name}.tau0_nm",
-                    spring.tau0_nm,
-                    f"must be below the {servo.model}'s maximum torque "
-                    f"{servo.max_torque_nm:.3f} N m",
-                )
 
 
 def default_config(

@@ -89,20 +89,30 @@ class SeaRobot:
                 f"PyBullet body lacks joints {sorted(missing)} of {model.urdf_path.name}"
             )
         self.sea_names = [sea.name for sea in model.seas]
-        self.servo_names = list(model.servo_joints)
-        for name in self.servo_names:
-            if name not in config.servos:
-                raise ConfigError(
-                    f"servos.{name}", None, "a [servos.NAME] table for every servo joint"
-                )
+        # servo joints without a [servos.NAME] table are the user's: read, never driven
+        self.servo_names = [n for n in model.servo_joints if n in config.servos]
+        self.unmanaged = [
+            model.servo_joints[n] for n in model.servo_joints if n not in config.servos
+        ]
         for name in self.sea_names:
             if name not in config.springs:
                 raise ConfigError(f"springs.{name}", None, "a [springs.NAME] table for every SEA")
+            if name not in config.servos:
+                raise ConfigError(f"servos.{name}", None, "a [servos.NAME] table for every SEA")
+        for table, names in (("servos", config.servos), ("springs", config.springs)):
+            for name in names:
+                if name not in model.servo_joints or (
+                    table == "springs" and name not in self.sea_names
+                ):
+                    raise ConfigError(f"{table}.{name}", name,
+                                      f"a joint of {model.urdf_path.name}: "
+                                      f"{', '.join(model.servo_joints)}")  # fmt: skip
 
         self.springs = {s.name: SpringModel.from_config(config.springs[s.name]) for s in model.seas}
         quantised = config.sensors.servo_quantisation and not config.sensors.ideal
         self.servos: dict[str, DynamixelServo] = {}
-        for name, joint in model.servo_joints.items():
+        for name in self.servo_names:
+            joint = model.servo_joints[name]
             lower, upper = model.position_limits[joint]
             self.servos[name] = DynamixelServo(
                 config.servos[name], lower, upper, quantised, self.dt_physics
@@ -143,7 +153,8 @@ class SeaRobot:
         locked = {s.spring for s in model.seas if s.name in self.locked_seas}
         self.clamped = {model.servo_joints[n] for n in self.held_joints}  # held servo joints
         self.driven = [n for n in self.servo_names if n not in self.held_joints]
-        torque_joints = [n for n in model.dof_names if n not in locked | self.clamped]
+        skip = locked | self.clamped | set(self.unmanaged)
+        torque_joints = [n for n in model.dof_names if n not in skip]
         self._torque_names = torque_joints
         self._torque_indices = self.joint_map.indices(torque_joints)
         self._forces = [0.0] * len(torque_joints)
@@ -161,11 +172,18 @@ class SeaRobot:
         self._fresh_states = None
         self._q_slot = [model.v_index[name] for name in model.dof_names]
         assert [model.v_index[n] for n in model.dof_names] == list(range(len(model.dof_names)))
-        self._is_spring = [n.endswith("_spring") for n in model.dof_names]
+        springs = {s.spring for s in model.seas}
+        unmanaged = set(self.unmanaged)
+        self._readers = [  # per dof, in Pinocchio order: which sensor reads it
+            "spring" if n in springs else ("true" if n in unmanaged else "servo")
+            for n in model.dof_names
+        ]
+        self._unmanaged_v = [model.v_index[n] for n in self.unmanaged]
+        self._last_values = [0.0] * len(model.dof_names)
         self._sea_v = [
             (s.name, model.v_index[s.motor], model.v_index[s.spring]) for s in model.seas
         ]
-        self._rigid_v = [(n, model.v_index[n]) for n in model.rigid]
+        self._rigid_v = [(n, model.v_index[n]) for n in model.rigid if n in self.servos]
         # feedforward tables, in servo_names order
         slot_of = {n: k for k, n in enumerate(self.servo_names)}
         self._ff_q = [0.0] * model.model.nq
@@ -173,7 +191,7 @@ class SeaRobot:
             (model.v_index[model.servo_joints[n]], self.servos[n].stiffness_nm_per_rad)
             for n in self.servo_names
         ]
-        self._ff_rigid = [(slot_of[n], model.v_index[n]) for n in model.rigid]
+        self._ff_rigid = [(slot_of[n], model.v_index[n]) for n in model.rigid if n in self.servos]
         self._ff_seas = [
             (
                 slot_of[s.name],
@@ -218,7 +236,14 @@ class SeaRobot:
 
     def _configure_pybullet(self) -> None:
         cid, body = self.client_id, self.body_id
-        for j in range(-1, pb.getNumJoints(body, physicsClientId=cid)):
+        managed = [j for n, j in zip(self.model.dof_names, self._all_indices, strict=True)
+                   if n not in self.unmanaged]  # fmt: skip
+        # PyBullet's default link damping (0.04) off: on the whole body when it is all ours,
+        # on the links of the joints we drive when the user drives some of them
+        links = (
+            range(-1, pb.getNumJoints(body, physicsClientId=cid)) if not self.unmanaged else managed
+        )
+        for j in links:
             pb.changeDynamics(
                 body,
                 j,
@@ -229,11 +254,7 @@ class SeaRobot:
             )
         # Disable PyBullet's default velocity motors: torque control only.
         pb.setJointMotorControlArray(
-            body,
-            self._all_indices,
-            pb.VELOCITY_CONTROL,
-            forces=[0.0] * len(self._all_indices),
-            physicsClientId=cid,
+            body, managed, pb.VELOCITY_CONTROL, forces=[0.0] * len(managed), physicsClientId=cid
         )
         if self.locked_seas:
             springs = self.joint_map.indices(
@@ -293,6 +314,8 @@ class SeaRobot:
         from the previous solution; one gravity evaluation per iteration."""
         q = self._ff_q
         deflection = self._ff_deflection
+        for v in self._unmanaged_v:  # the user's joints: where they are
+            q[v] = self._last_values[v]
         for _ in range(max(1, iterations)):
             for slot, v in self._ff_rigid:
                 q[v] = refs[slot]
@@ -313,6 +336,8 @@ class SeaRobot:
     def reset(self, arm_angles: dict[str, float]) -> None:
         """Put the arm at rest at ``arm_angles`` {servo name: rad}, springs at their gravity
         deflection, servos at the static error that holds the load; reset every controller."""
+        if self.unmanaged:
+            self.measure()  # the user's joints enter the gravity model where they are now
         ff, positions = self.feedforward(arm_angles)
         gravity = self.model.gravity(self.model.q_from_dict(positions))
         cid, body = self.client_id, self.body_id
@@ -357,10 +382,9 @@ class SeaRobot:
         self._fresh_states = states if self._states_shared else None
         servo_read, spring_read = self.servo_sensor.read, self.spring_sensor.read
         # dof_names is Pinocchio's order, so the readings are the configuration vector itself
-        values = [
-            spring_read(st[0]) if is_spring else servo_read(st[0])
-            for is_spring, st in zip(self._is_spring, states, strict=False)
-        ]
+        readers = {"spring": spring_read, "servo": servo_read, "true": float}
+        values = [readers[r](st[0]) for r, st in zip(self._readers, states, strict=False)]
+        self._last_values = values
         tau = self.estimator.estimate(np.array(values))
         readings = {}
         for sea, motor_v, spring_v in self._sea_v:

@@ -140,9 +140,13 @@ ROT_Y = (math.pi / 2, 0, 0)  # a URDF cylinder is along z; this turns it along y
 ROT_X = (0, math.pi / 2, 0)
 
 
-def add_sea(urdf, name, parent, child, xyz, axis, limits_deg, servo):
-    """SEA joint: ``name_motor`` -> ``name_hub`` -> ``name_spring`` -> ``child``."""
+def add_sea(urdf, name, parent, child, xyz, axis, limits_deg, servo, plain=False):
+    """SEA joint: ``name_motor`` -> ``name_hub`` -> ``name_spring`` -> ``child``; with ``plain``
+    one revolute joint ``name`` instead (the arm with its SEAs removed, for seaify's tests)."""
     effort, velocity = STALL_12V[servo], NO_LOAD_12V[servo]
+    if plain:
+        urdf.joint(name, "revolute", parent, child, xyz, axis, (*limits_deg, effort, velocity))
+        return
     hub = f"{name}_hub"
     urdf.joint(f"{name}_motor", "revolute", parent, hub, xyz, axis, (*limits_deg, effort, velocity))
     urdf.link(
@@ -233,10 +237,8 @@ def rig() -> str:
         collisions=[(box(0.12, 0.12, 0.30), (0, 0, 0.15), (0, 0, 0))],
     )
     add_sea(u, "rig", "stand", "flywheel", (0, -0.08, 0.30), (0, -1, 0), (-180, 180), "MX-28")
-    fly_mass, fly_r = (
-        0.2,
-        0.05,
-    )  # aluminium disc: heavy enough to keep the hard stop stable at 1 kHz
+    # aluminium disc: heavy enough to keep the stiff hard stop stable at 1 kHz
+    fly_mass, fly_r = 0.2, 0.05
     u.link(
         "flywheel",
         fly_mass,
@@ -247,8 +249,9 @@ def rig() -> str:
     return u.text()
 
 
-def arm() -> str:
-    """Right arm of a social robot on a fixed torso; shoulder at 1 m, facing +x, arm along -z."""
+def arm(plain: bool = False) -> str:
+    """Right arm of a social robot on a fixed torso; shoulder at 1 m, facing +x, arm along -z.
+    ``plain``: the SEAs as single revolute joints, without hubs or springs."""
     u = UrdfWriter(
         "social_arm",
         "Social-robot right arm: shoulder pitch (SEA), shoulder roll, upper-arm yaw, elbow (SEA).",
@@ -270,6 +273,7 @@ def arm() -> str:
         (0, -1, 0),
         (-45, 170),
         "MX-64",
+        plain=plain,
     )
     # Shoulder bracket carrying the shoulder-roll MX-64 body (135 g) and a 30 g printed bracket.
     u.link(
@@ -338,6 +342,7 @@ def arm() -> str:
         (0, -1, 0),
         (-5, 140),
         "MX-28",
+        plain=plain,
     )
     # Forearm tube 0.18 m, 120 g printed.
     fore_len = 0.18

@@ -1,0 +1,209 @@
+"""Turn revolute joints of any URDF into SEAs: ``sea-arm seaify IN.urdf --joint NAME[=PRESET]``.
+
+Each named joint ``J`` becomes ``J_motor`` (the original joint: same parent, origin, axis and
+limits) -> the hub link ``J_hub`` (the servo's reflected rotor inertia about the axis, a thin disc)
+-> ``J_spring`` (the TPU spring, limited at its hard stop) -> the original child. Every other
+element of the file is kept as it is. The spring and servo parameters come from a preset or a
+TOML file; they are written next to the output as ``OUT.sea.toml`` for
+:func:`sea_arm.attach.attach`.
+
+A TOML preset file has one table per joint (or ``[default]``) with the keys of
+:class:`~sea_arm.config.ServoConfig` under ``servo`` and of :class:`~sea_arm.config.SpringConfig`
+under ``spring``, plus ``hub_mass_kg``::
+
+    [default]
+    hub_mass_kg = 0.02
+    servo = { model = "MX-28" }
+    spring = { ks_nm_per_deg = 0.066, tau0_nm = 0.2 }
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .config import ServoConfig, SpringConfig, from_dict, load_toml, to_dict
+from .errors import ConfigError, ModelError
+from .presets import (
+    DYNAMIXEL,
+    PAPER_KS_NM_PER_DEG,
+    TPU_RETARDATION_TIME_S,
+    eq1_stiffness_nm_per_deg,
+    servo_max_torque_nm,
+)
+
+HUB_MASS_KG = 0.02  # servo horn + spring inner ring (as in our own URDFs)
+
+
+@dataclass(frozen=True)
+class SeaPreset:
+    servo: ServoConfig
+    spring: SpringConfig
+    hub_mass_kg: float = HUB_MASS_KG
+
+
+def _eq1_preset(model: str, supply_v: float = 12.0, torque_limit: int | None = None) -> SeaPreset:
+    servo = ServoConfig(model=model, supply_v=supply_v) if torque_limit is None else ServoConfig(
+        model=model, supply_v=supply_v, torque_limit=torque_limit)  # fmt: skip
+    ks = round(eq1_stiffness_nm_per_deg(servo.max_torque_nm), 4)
+    damping = round(ks * 180.0 / math.pi * TPU_RETARDATION_TIME_S, 4)
+    tau0 = round(0.25 * 0.7 * servo.max_torque_nm, 3)  # a quarter of the spring's design torque
+    return SeaPreset(servo, SpringConfig(ks_nm_per_deg=ks, damping_nm_s_per_rad=damping,
+                                         tau0_nm=tau0))  # fmt: skip
+
+
+PRESETS = {
+    # the paper's actuator: MX-28 (Torque Limit calibrated to T_max = 0.914 N m) + TPU spring
+    "mx28-tpu": SeaPreset(ServoConfig(model="MX-28"), SpringConfig(
+        ks_nm_per_deg=PAPER_KS_NM_PER_DEG, damping_nm_s_per_rad=0.0303, tau0_nm=0.2)),
+    "mx64-eq1": _eq1_preset("MX-64"),
+    "mx106-eq1": _eq1_preset("MX-106"),
+    # an MX-106 at 14.8 V with the full Torque Limit (10 N m) and its eq. 1 spring
+    "mx106-full": _eq1_preset("MX-106", 14.8, 1023),
+}  # fmt: skip
+DEFAULT_PRESET = "mx28-tpu"
+
+
+def load_presets(path: str | Path) -> dict[str, SeaPreset]:
+    """Presets from a TOML file: ``{table name: SeaPreset}`` (see the module docstring)."""
+    data = load_toml(path)
+    out = {}
+    for name, table in data.items():
+        if not isinstance(table, dict):
+            raise ConfigError(name, table, "a table with servo, spring and hub_mass_kg")
+        unknown = set(table) - {"servo", "spring", "hub_mass_kg"}
+        if unknown:
+            raise ConfigError(f"{name}.{sorted(unknown)[0]}", "?", "servo, spring or hub_mass_kg")
+        servo = from_dict(ServoConfig, table.get("servo", {}), f"{name}.servo")
+        spring = from_dict(SpringConfig, table.get("spring", {}), f"{name}.spring")
+        hub = table.get("hub_mass_kg", HUB_MASS_KG)
+        if not (isinstance(hub, (int, float)) and hub > 0):
+            raise ConfigError(f"{name}.hub_mass_kg", hub, "a number > 0")
+        out[name] = SeaPreset(servo, spring, float(hub))
+    return out
+
+
+def _f(value: float) -> str:
+    return f"{value:.9g}"
+
+
+def hub_inertia(armature: float, axis: np.ndarray) -> np.ndarray:
+    """Thin-disc inertia with ``armature`` about the unit ``axis``: (armature/2)(I + a a^T)."""
+    return 0.5 * armature * (np.eye(3) + np.outer(axis, axis))
+
+
+def seaify(
+    urdf_in: str | Path,
+    joints: dict[str, str | SeaPreset],
+    urdf_out: str | Path,
+    presets_file: str | Path | None = None,
+) -> dict[str, SeaPreset]:
+    """Write ``urdf_out``: ``urdf_in`` with each joint of ``joints`` ({name: preset name or
+    SeaPreset}) split into an SEA, and ``urdf_out`` with suffix ``.sea.toml`` holding the springs
+    and servos for :func:`sea_arm.attach.attach`. Returns the presets used, by SEA name.
+
+    Raises:
+        ModelError: ``urdf_in`` is not a valid URDF, a name is not one of its joints, or the
+            joint is not revolute.
+        ConfigError: an unknown preset name or a bad presets file.
+    """
+    available = dict(PRESETS)
+    if presets_file is not None:
+        available.update(load_presets(presets_file))
+    try:
+        tree = ET.parse(
+            str(urdf_in), parser=ET.XMLParser(target=ET.TreeBuilder(insert_comments=True))
+        )
+    except (ET.ParseError, OSError) as err:
+        raise ModelError(f"{urdf_in} is not a valid URDF: {err}") from None
+    robot = tree.getroot()
+    if robot.tag != "robot":
+        raise ModelError(f"{urdf_in} is not a valid URDF: its root is <{robot.tag}>, not <robot>")
+    by_name = {j.get("name"): j for j in robot.findall("joint")}
+    links = {link.get("name") for link in robot.findall("link")}
+    used: dict[str, SeaPreset] = {}
+    for name, preset in joints.items():
+        if name not in by_name:
+            raise ModelError(f"joint '{name}' is not in {Path(urdf_in).name}: one of "
+                             f"{', '.join(sorted(by_name))}")  # fmt: skip
+        joint = by_name[name]
+        if joint.get("type") != "revolute":
+            raise ModelError(f"joint '{name}' is {joint.get('type')}, not revolute: only a "
+                             "revolute joint can become an SEA")  # fmt: skip
+        if isinstance(preset, str):
+            if preset not in available:
+                raise ConfigError(f"--joint {name}", preset, f"a preset: {', '.join(available)}")
+            preset = available[preset]
+        for new in (f"{name}_motor", f"{name}_spring"):
+            if new in by_name:
+                raise ModelError(f"{Path(urdf_in).name} already has a joint '{new}'")
+        if f"{name}_hub" in links:
+            raise ModelError(f"{Path(urdf_in).name} already has a link '{name}_hub'")
+        _split(robot, joint, preset)
+        used[name] = preset
+    out = Path(urdf_out)
+    _absolute_meshes(robot, Path(urdf_in).resolve().parent, out.resolve().parent)
+    ET.indent(tree, "  ")
+    tree.write(str(out), encoding="unicode", xml_declaration=True)
+    sidecar = {
+        "servos": {n: to_dict(p.servo) for n, p in used.items()},
+        "springs": {n: to_dict(p.spring) for n, p in used.items()},
+    }
+    import tomli_w
+
+    out.with_suffix(".sea.toml").write_text(
+        f"# springs and servos of the SEAs in {out.name}, written by sea-arm seaify\n"
+        + tomli_w.dumps(sidecar)
+    )
+    return used
+
+
+def _absolute_meshes(robot: ET.Element, source_dir: Path, out_dir: Path) -> None:
+    """Relative mesh paths resolve against the input's folder; make them absolute when the
+    output goes elsewhere, so that it loads from anywhere (``package://`` paths are kept)."""
+    if source_dir == out_dir:
+        return
+    for mesh in robot.iter("mesh"):
+        filename = mesh.get("filename", "")
+        if filename and "://" not in filename and not Path(filename).is_absolute():
+            mesh.set("filename", str(source_dir / filename))
+
+
+def _split(robot: ET.Element, joint: ET.Element, preset: SeaPreset) -> None:
+    name = joint.get("name")
+    axis_el = joint.find("axis")
+    axis = np.array(
+        [float(v) for v in (axis_el.get("xyz") if axis_el is not None else "1 0 0").split()]
+    )
+    axis = axis / np.linalg.norm(axis)
+    child = joint.find("child").get("link")
+    hub = f"{name}_hub"
+    joint.set("name", f"{name}_motor")
+    joint.find("child").set("link", hub)
+    sheet = DYNAMIXEL[preset.servo.model]
+    inertia = hub_inertia(sheet.armature_kg_m2, axis)
+    link = ET.Element("link", {"name": hub})
+    inertial = ET.SubElement(link, "inertial")
+    ET.SubElement(inertial, "origin", {"xyz": "0 0 0", "rpy": "0 0 0"})
+    ET.SubElement(inertial, "mass", {"value": _f(preset.hub_mass_kg)})
+    ET.SubElement(inertial, "inertia", {
+        "ixx": _f(inertia[0, 0]), "ixy": _f(inertia[0, 1]), "ixz": _f(inertia[0, 2]),
+        "iyy": _f(inertia[1, 1]), "iyz": _f(inertia[1, 2]), "izz": _f(inertia[2, 2]),
+    })  # fmt: skip
+    spring = ET.Element("joint", {"name": f"{name}_spring", "type": "revolute"})
+    ET.SubElement(spring, "parent", {"link": hub})
+    ET.SubElement(spring, "child", {"link": child})
+    ET.SubElement(spring, "origin", {"xyz": "0 0 0", "rpy": "0 0 0"})
+    ET.SubElement(spring, "axis", {"xyz": " ".join(_f(v) for v in axis)})
+    stop = math.radians(preset.spring.hard_stop_deg)
+    stall = servo_max_torque_nm(preset.servo.model, preset.servo.supply_v, 1023)
+    ET.SubElement(spring, "limit", {"lower": _f(-stop), "upper": _f(stop), "effort": _f(stall),
+                                    "velocity": "100"})  # fmt: skip
+    ET.SubElement(spring, "dynamics", {"damping": "0", "friction": "0"})
+    index = list(robot).index(joint)
+    robot.insert(index + 1, link)
+    robot.insert(index + 2, spring)
