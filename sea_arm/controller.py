@@ -35,6 +35,8 @@ class ControlInputError(SeaArmError):
 
 @dataclass(frozen=True)
 class HybridParams:
+    """One joint's controller parameters (SI; see :class:`sea_arm.config.ControllerConfig`)."""
+
     tau0_nm: float  # switching threshold [N m]
     lower_rad: float  # joint limits the modified reference respects [rad]
     upper_rad: float
@@ -58,6 +60,8 @@ class HybridParams:
 
 
 class HybridState(NamedTuple):
+    """The controller's memory between periods [rad, rad s, s]."""
+
     offset_rad: float = 0.0  # modified reference minus reference
     integral_rad_s: float = 0.0
     last_error_rad: float = 0.0
@@ -66,6 +70,8 @@ class HybridState(NamedTuple):
 
 
 class HybridInputs(NamedTuple):
+    """One period's measurements and reference [rad, rad/s, N m]."""
+
     reference_rad: float  # original arm-angle reference
     reference_velocity_rad_s: float
     arm_angle_rad: float  # measured motor + spring angle (servo angle on a rigid joint)
@@ -74,6 +80,8 @@ class HybridInputs(NamedTuple):
 
 
 class HybridCommand(NamedTuple):
+    """The servo goal [rad], the modified reference [rad] and the mode."""
+
     goal_rad: float  # servo goal position
     reference_modified_rad: float
     compensating: bool

@@ -25,6 +25,9 @@ def build_config(
     sets: tuple[str, ...] | list[str] = (),
     seed: int | None = None,
 ) -> Config:
+    """The validated configuration of ``scenario_name``: defaults, the scenario's defaults (and
+    its single-joint defaults), ``config_file`` (TOML), ``sets`` (``dotted.key=value``) and
+    ``seed``, in that order. Raises :class:`~sea_arm.errors.ConfigError` on any bad key."""
     scenario = scenarios.get(scenario_name)
     user: list[dict] = []
     if config_file is not None:
