@@ -6,6 +6,8 @@ interleaved repeat by repeat so that machine noise hits both alike; the figures 
 - ``raw_step_us``: ``stepSimulation`` alone (springs and servos off, default motors disabled);
 - ``full_step_us``: sensors, springs, servos, estimator and controllers (at their own rate) plus
   ``stepSimulation``: what every scenario pays per physics step;
+- ``env_steps_per_s``: ``sea_arm/Handshake-v0`` steps (one controller period, 10 physics steps,
+  each) per second of wall time, zero actions, median of the repeats;
 - ``overhead_ratio`` = full / raw;
 - ``realtime_factor`` = simulated time / wall time of the full loop.
 """
@@ -63,6 +65,7 @@ def run_benchmark(seconds: float = 2.0, repeats: int = 7) -> dict[str, float]:
             raw_runs.append(_time_raw(raw_sim, steps))
             full_runs.append(_time_full(full_sim, steps))
     raw, full = statistics.median(raw_runs), statistics.median(full_runs)
+    env_rate = statistics.median(_env_steps_per_s(seconds) for _ in range(max(1, repeats // 2)))
     return {
         "physics_rate_hz": config.physics.rate_hz,
         "controller_rate_hz": config.controller.rate_hz,
@@ -72,4 +75,25 @@ def run_benchmark(seconds: float = 2.0, repeats: int = 7) -> dict[str, float]:
         "full_step_us": round(full, 2),
         "overhead_ratio": round(full / raw, 3),
         "realtime_factor": round(1e6 / (full * config.physics.rate_hz), 1),
+        "env_steps_per_s": round(env_rate, 0),
     }
+
+
+def _env_steps_per_s(seconds: float) -> float:
+    import gymnasium as gym
+    import numpy as np
+
+    import sea_arm.envs  # noqa: F401  (registers the environments)
+
+    env = gym.make("sea_arm/Handshake-v0")
+    env.reset(seed=0)
+    action = np.zeros(env.action_space.shape, np.float32)
+    steps = int(seconds * 100)
+    start = time.perf_counter()
+    for _ in range(steps):
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            env.reset()
+    rate = steps / (time.perf_counter() - start)
+    env.close()
+    return rate
