@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from . import scenarios
-from .errors import SeaArmError
+from .errors import ConfigError, SeaArmError
 
 DEFAULT_RUNS = Path("runs")
 
@@ -61,15 +61,17 @@ def cmd_list(_args) -> int:
     return 0
 
 
-def run_one(name: str, out: Path, config_file, sets, seed, quiet: bool) -> dict:
+def run_one(name: str, out: Path, config_file, sets, seed, quiet: bool, replay=True) -> dict:
     from .runner import build_config, run_scenario
 
     config = build_config(name, config_file, sets, seed)  # validates before any work
     update, close = _progress_bar(name, not quiet)
     try:
-        metrics = run_scenario(name, config, out, update)
+        metrics = run_scenario(name, config, out, update, replay=replay)
     finally:
         close()
+    for warning in metrics.get("warnings", []):
+        print(f"warning: {warning}", file=sys.stderr)
     if not quiet:
         print(
             f"ran {name} (seed {config.seed}, controller {config.controller.mode}) "
@@ -83,7 +85,49 @@ def run_one(name: str, out: Path, config_file, sets, seed, quiet: bool) -> dict:
 
 def cmd_run(args) -> int:
     out = Path(args.out) if args.out else DEFAULT_RUNS / args.scenario
-    run_one(args.scenario, out, args.config, args.set or [], args.seed, args.quiet)
+    if args.viz_speed <= 0:
+        raise ConfigError("--viz-speed", args.viz_speed, "a number > 0")
+    run_one(
+        args.scenario,
+        out,
+        args.config,
+        args.set or [],
+        args.seed,
+        args.quiet,
+        replay=not args.no_replay,
+    )
+    if args.viz == "meshcat":
+        return _live_view(out, args.viz_host, args.viz_speed)
+    return 0
+
+
+def _live_view(out: Path, host: str, speed: float) -> int:
+    """Play a finished run in the live viewer; a viewer failure keeps the results."""
+    import numpy as np
+    import tomllib
+
+    from .model import RobotModel
+    from .presets import ROBOTS
+
+    robot = tomllib.loads((out / "config.toml").read_text())["robot"]
+    log = dict(np.load(out / "log.npz"))
+    try:
+        from .viz.live import play_live
+
+        play_live(RobotModel(ROBOTS[robot].urdf), log, host, speed)
+    except Exception as err:  # port taken, server died, ...: the results are already written
+        print(
+            f"error: meshcat viewer failed: {err}; the run's results are in {out}/", file=sys.stderr
+        )
+        return 3
+    return 0
+
+
+def cmd_report(args) -> int:
+    from .report import write_report
+
+    path = write_report(args.runs, args.out)
+    print(f"wrote {path}")
     return 0
 
 
@@ -119,8 +163,10 @@ def cmd_seaify(args) -> int:
         joints[name] = preset or DEFAULT_PRESET
     used = seaify(args.urdf, joints, args.out, args.presets)
     for name, preset in used.items():
-        print(f"{name}: {name}_motor -> {name}_hub -> {name}_spring "
-              f"({preset.servo.model}, Ks {preset.spring.ks_nm_per_deg} N m/deg)")  # fmt: skip
+        print(
+            f"{name}: {name}_motor -> {name}_hub -> {name}_spring "
+            f"({preset.servo.model}, Ks {preset.spring.ks_nm_per_deg} N m/deg)"
+        )
     out = Path(args.out)
     print(f"wrote {out} and {out.with_suffix('.sea.toml')}")
     return 0
@@ -155,13 +201,30 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument("--seed", type=int, help="random seed (default 0)")
     run.add_argument("--quiet", action="store_true", help="no progress bar and no summary")
+    run.add_argument("--viz", choices=["meshcat"], help="play the run in a live meshcat viewer")
+    run.add_argument(
+        "--viz-host",
+        default="127.0.0.1",
+        help="address the viewer listens on (default 127.0.0.1: this machine only)",
+    )
+    run.add_argument("--viz-speed", type=float, default=1.0, help="playback speed factor")
+    run.add_argument("--no-replay", action="store_true", help="do not write replay.html")
     run.set_defaults(func=cmd_run)
+
+    rep = sub.add_parser("report", help="an HTML report of one run, or runs side by side")
+    rep.add_argument("runs", nargs="+", help="run folders")
+    rep.add_argument("--out", help="output file (default DIR/report.html or compare-report.html)")
+    rep.set_defaults(func=cmd_report)
 
     comp = sub.add_parser("compare", help="one scenario run several ways, metrics side by side")
     comp.add_argument("scenario")
-    comp.add_argument("--by", default="controller", choices=["controller", "joint"],
-                      help="controller: sea-hybrid, sea-pid, rigid; joint: the bench and each "
-                      "arm SEA joint in single-joint mode")  # fmt: skip
+    comp.add_argument(
+        "--by",
+        default="controller",
+        choices=["controller", "joint"],
+        help="controller: sea-hybrid, sea-pid, rigid; joint: the bench and each "
+        "arm SEA joint in single-joint mode",
+    )
     comp.add_argument("--out", help="results folder (default runs/compare-SCENARIO-BY)")
     comp.add_argument("--set", action="append", metavar="KEY=VALUE")
     comp.add_argument("--seed", type=int)

@@ -83,6 +83,8 @@ class HandCoupling(ExternalLoad):
     grasp_point: Vector | None = None
     last_force: Vector = ZERO
     last_weight: float = 0.0
+    last_point: Vector = ZERO  # where the force acts on the robot [m]
+    last_hand: Vector = ZERO  # the person's hand [m]
 
     def force(self, time_s: float, point: Vector, velocity: Vector) -> Vector:
         """The force on the robot [N] with its point at ``point`` moving at ``velocity``."""
@@ -93,6 +95,8 @@ class HandCoupling(ExternalLoad):
         if self.grasp_point is None:
             self.grasp_point = point
         offset, rate = self.motion_m(time_s)
+        self.last_point = point
+        self.last_hand = tuple(g + o for g, o in zip(self.grasp_point, offset, strict=True))
         tug = self.tug_n(time_s)
         k, d = self.stiffness_n_per_m, self.damping_n_s_per_m
         return tuple(
@@ -118,6 +122,14 @@ class HandCoupling(ExternalLoad):
     def record(self, recorder) -> None:
         recorder.add("human.force_n", math.sqrt(sum(f * f for f in self.last_force)))
         recorder.add("human.touching", float(self.last_weight > 0.0))
+        _record_vectors(recorder, self.last_force, self.last_point, self.last_hand)
+
+
+def _record_vectors(recorder, force: Vector, point: Vector, body: Vector) -> None:
+    """Force on the robot [N], its point of application and the person's hand or body [m]."""
+    for name, vector in (("force", force), ("point", point), ("body", body)):
+        for axis, value in zip("xyz", vector, strict=True):
+            recorder.add(f"human.{name}_{axis}", value)
 
 
 def shake_motion(start_s: float, duration_s: float, frequency_hz: float, amplitude_m: float):
@@ -175,6 +187,9 @@ class BumpBody(ExternalLoad):
     launched: bool = False
     last_force_n: float = 0.0
     window_peak_n: float = 0.0
+    position: Vector = (5.0, 5.0, 5.0)
+    peak_force: Vector = ZERO
+    peak_point: Vector = ZERO
     parked_m: Vector = field(default=(5.0, 5.0, 5.0))
 
     def create(self, sim: Simulation) -> None:
@@ -233,10 +248,23 @@ class BumpBody(ExternalLoad):
         )
         contacts = pb.getContactPoints(bodyA=self.body_id, bodyB=sim.body_id, physicsClientId=cid)
         self.last_force_n = sum(c[9] for c in contacts)
-        self.window_peak_n = max(self.window_peak_n, self.last_force_n)
+        self.position = position
+        if self.last_force_n > self.window_peak_n:
+            self.window_peak_n = self.last_force_n
+            # the force on the robot: along the contact normal (from B to A), reversed
+            normal = contacts[0][7]
+            self.peak_force = tuple(-self.last_force_n * n for n in normal)
+            self.peak_point = contacts[0][6]
 
     def record(self, recorder) -> None:
         """Logs the largest contact force since the last record (contacts last a few ms)."""
         recorder.add("human.force_n", self.window_peak_n)
         recorder.add("human.touching", float(self.window_peak_n > 0.0))
+        touching = self.window_peak_n > 0.0
+        _record_vectors(
+            recorder,
+            self.peak_force if touching else ZERO,
+            self.peak_point if touching else ZERO,
+            self.position,
+        )
         self.window_peak_n = 0.0

@@ -75,10 +75,17 @@ def _jsonable(value: Any) -> Any:
 
 
 def run_scenario(
-    scenario_name: str, config: Config, out_dir: str | Path, progress=None
+    scenario_name: str,
+    config: Config,
+    out_dir: str | Path,
+    progress=None,
+    replay: bool = True,
+    report: bool = True,
 ) -> dict[str, Any]:
     """Run ``scenario_name`` with ``config``; writes ``config.toml`` (before the run),
-    ``metrics.json``, ``log.npz`` and the figures to ``out_dir``. Returns the metrics."""
+    ``metrics.json``, ``log.npz``, the figures, ``replay.html`` (a standalone meshcat page of the
+    run) and ``report.html`` to ``out_dir``. Returns the metrics; ``metrics["warnings"]`` lists
+    what could not be written (the results are kept)."""
     scenario = scenarios.get(scenario_name)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -99,4 +106,30 @@ def run_scenario(
         import matplotlib.pyplot as plt
 
         plt.close(figure)
+    warnings = []
+    if replay and result.log:
+        try:
+            from .model import RobotModel
+            from .presets import ROBOTS
+            from .viz.scene import RunScene
+
+            size = RunScene(RobotModel(ROBOTS[config.robot].urdf), result.log).write_replay(
+                out / "replay.html"
+            )
+            metrics["replay_html_bytes"] = size
+        except Exception as err:  # the results are written: say what failed, keep going
+            warnings.append(f"replay.html not written: {err}")
+    if report:
+        try:
+            from .report import write_report
+
+            if warnings:
+                metrics["warnings"] = warnings
+            (out / "metrics.json").write_text(json.dumps(_jsonable(metrics), indent=2) + "\n")
+            write_report([out])
+        except Exception as err:
+            warnings.append(f"report.html not written: {err}")
+    if warnings:
+        metrics["warnings"] = warnings
+        (out / "metrics.json").write_text(json.dumps(_jsonable(metrics), indent=2) + "\n")
     return metrics

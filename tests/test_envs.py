@@ -98,3 +98,17 @@ def test_rgb_array_render_and_a_zero_action_is_safe():
             break
     assert truncated
     env.close()
+
+
+def test_human_render_uses_the_loopback_meshcat_viewer(capsys):
+    env = gym.make("sea_arm/Bench-v0", render_mode="human")
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(np.zeros(1, np.float32))
+        env.render()
+    window = env.unwrapped._viewer[0]
+    assert window.web_url.startswith("http://127.0.0.1:")
+    process = window.process
+    env.close()
+    assert process.poll() is not None  # the viewer's server ends with the environment
+    assert "meshcat viewer: http://127.0.0.1:" in capsys.readouterr().out

@@ -71,9 +71,12 @@ class SeaArmEnv(gym.Env):
     (``info["violation"]`` says which); the penalty ``w_violation`` is added then. **Truncated**
     by the ``TimeLimit`` wrapper of the registration (the gesture's length). All randomness (the
     person) comes from ``self.np_random``: ``reset(seed=...)`` fixes the episode.
+
+    **Rendering**: ``render_mode="rgb_array"`` (PyBullet's TinyRenderer, 320 x 240, no display)
+    or ``"human"`` (a live meshcat viewer on 127.0.0.1, closed with the environment).
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 25}
     scenario = ""  # the sea-arm scenario whose configuration and gesture this env uses
     region = "hand"
     tip = "palm"
@@ -114,7 +117,7 @@ class SeaArmEnv(gym.Env):
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (len(self.sea_names),), dtype=np.float32)
         self._person = None
-        self._time_s = 0.0
+        self._viewer = None  # (LiveWindow, RunScene) of render_mode="human"
 
     # --- to specialise ---------------------------------------------------------------------
 
@@ -163,11 +166,26 @@ class SeaArmEnv(gym.Env):
         return observation, float(reward), terminated, False, info
 
     def render(self):
-        if self.render_mode != "rgb_array":
-            return None
-        return _tiny_render(self.sim)
+        if self.render_mode == "rgb_array":
+            return _tiny_render(self.sim)
+        if self.render_mode == "human":
+            from ..viz.live import LiveWindow
+            from ..viz.scene import RecordingWindow, RunScene
+
+            if self._viewer is None:
+                window = LiveWindow()
+                print(f"meshcat viewer: {window.web_url}")
+                scene = RunScene(self.robot.model, None, RecordingWindow(live=window))
+                scene.build()
+                self._viewer = (window, scene)
+            modes = {n: c.compensating for n, c in self.robot.last_commands.items()}
+            self._viewer[1].show(self.robot.q_true(), modes)
+        return None
 
     def close(self):
+        if self._viewer is not None:
+            self._viewer[0].close()
+            self._viewer = None
         if self.sim is not None:
             self.sim.close()
             self.sim = None
