@@ -8,6 +8,7 @@ interleaved repeat by repeat so that machine noise hits both alike; the figures 
   ``stepSimulation``: what every scenario pays per physics step;
 - ``env_steps_per_s``: ``sea_arm/Handshake-v0`` steps (one controller period, 10 physics steps,
   each) per second of wall time, zero actions, median of the repeats;
+- ``campaign_runs_per_min_1_worker`` / ``_2_workers``: handshake campaign throughput;
 - ``overhead_ratio`` = full / raw;
 - ``realtime_factor`` = simulated time / wall time of the full loop.
 """
@@ -76,7 +77,24 @@ def run_benchmark(seconds: float = 2.0, repeats: int = 7) -> dict[str, float]:
         "overhead_ratio": round(full / raw, 3),
         "realtime_factor": round(1e6 / (full * config.physics.rate_hz), 1),
         "env_steps_per_s": round(env_rate, 0),
+        **_campaign_rates(),
     }
+
+
+def _campaign_rates(samples: int = 16) -> dict:
+    """Handshake campaign runs per minute with 1 and 2 local workers (worlds built included)."""
+    import tempfile
+
+    from .campaign import run_campaign
+
+    out = {}
+    for workers in (1, 2):
+        with tempfile.TemporaryDirectory() as folder:
+            summary = run_campaign("handshake", samples, 0, folder, workers=workers)
+        out[f"campaign_runs_per_min_{workers}_worker{'s' if workers > 1 else ''}"] = summary[
+            "runs_per_minute"
+        ]
+    return out
 
 
 def _env_steps_per_s(seconds: float) -> float:

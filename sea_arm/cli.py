@@ -172,6 +172,56 @@ def cmd_seaify(args) -> int:
     return 0
 
 
+def cmd_campaign(args) -> int:
+    from .campaign import run_campaign
+
+    bar = None
+    if not args.quiet:
+        from tqdm import tqdm
+
+        bar = tqdm(
+            total=args.samples, desc=f"campaign {args.scenario}", unit="run", file=sys.stderr
+        )
+
+    def progress(done: int, total: int) -> None:
+        if bar is not None:
+            bar.n = done
+            bar.refresh()
+
+    try:
+        summary = run_campaign(
+            args.scenario,
+            args.samples,
+            args.seed,
+            args.out,
+            args.workers,
+            args.backend,
+            args.scheduler,
+            args.vary or [],
+            args.set or [],
+            progress,
+        )
+    finally:
+        if bar is not None:
+            bar.close()
+    rate = summary["runs_per_minute"]
+    print(
+        f"{summary['rows']} of {summary['samples']} samples done ({summary['computed_now']} now"
+        + (f", {rate:.0f} runs/min" if rate else "")
+        + f"); safe: {summary['safe']}, "
+        f"errors: {summary['errors']}"
+    )
+    for criterion, value in summary["pass_rate"].items():
+        print(f"  pass rate {criterion:45s} {value:.3f}" if value is not None else "")
+    for case in summary["worst_cases"][:3]:
+        print(
+            f"  worst #{case['index']}: servo load {case['peak_servo_load']:.2f}; replay: "
+            f"{case['replay']}"
+        )
+    print(f"results in {args.out}/: rows.jsonl, summary.json, envelope.png, worst/")
+    return 0
+
+
 def cmd_bench(args) -> int:
     from .bench import run_benchmark
 
@@ -244,6 +294,24 @@ def build_parser() -> argparse.ArgumentParser:
     sea.add_argument("--presets", help="TOML file of presets (see sea_arm/seaify.py)")
     sea.add_argument("--out", required=True, help="output URDF")
     sea.set_defaults(func=cmd_seaify)
+
+    camp = sub.add_parser("campaign", help="Monte-Carlo safety campaign, resumable")
+    camp.add_argument("scenario", help="handshake")
+    camp.add_argument("--samples", type=int, required=True)
+    camp.add_argument("--seed", type=int, default=0)
+    camp.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    camp.add_argument("--backend", default="local", choices=["local", "dask"])
+    camp.add_argument("--scheduler", help="Dask scheduler address, tcp://HOST:PORT")
+    camp.add_argument(
+        "--vary",
+        action="append",
+        metavar="NAME",
+        help="also vary: tau0_scale, ks_scale, damping_scale, controller_mode",
+    )
+    camp.add_argument("--set", action="append", metavar="KEY=VALUE")
+    camp.add_argument("--out", required=True)
+    camp.add_argument("--quiet", action="store_true")
+    camp.set_defaults(func=cmd_campaign)
 
     demo = sub.add_parser("demo", help="run every scenario with its defaults into runs/demo/")
     demo.add_argument("--out")

@@ -162,6 +162,27 @@ class Simulation:
         )
         self.loads: list[ExternalLoad] = []
         self.time_s = 0.0
+        self._loaded_state = pb.saveState(physicsClientId=cid)
+
+    def reconfigure(self, config: Config) -> None:
+        """Use ``config`` (same robot) from now on: a new :class:`SeaRobot` on the same body,
+        and the world's state restored to just after loading. Much cheaper than a new world."""
+        if config.robot != self.config.robot:
+            raise ValueError(f"reconfigure: robot {config.robot} is not {self.config.robot}")
+        pb.restoreState(self._loaded_state, physicsClientId=self.client_id)
+        pb.setGravity(0.0, 0.0, -config.physics.gravity_m_per_s2, physicsClientId=self.client_id)
+        pb.setTimeStep(1.0 / config.physics.rate_hz, physicsClientId=self.client_id)
+        self.config = config
+        self.robot = SeaRobot(
+            self.client_id,
+            self.body_id,
+            self.model,
+            config,
+            np.random.default_rng(config.seed),
+            self.robot.held_joints,
+        )
+        self.loads = []
+        self.time_s = 0.0
 
     def __enter__(self) -> Simulation:
         return self

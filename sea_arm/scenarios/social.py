@@ -168,9 +168,16 @@ def _rest() -> dict[str, float]:
     return {name: math.radians(v) for name, v in REST_DEG.items()}
 
 
-def handshake_trajectory(sim: Simulation, p: HandshakeParams) -> GestureTrajectory:
-    ik = ArmIK(sim.model)
-    pose = ik.solve(p.target_m, HANDSHAKE_SEED, "scenario.target_m")
+def handshake_pose(sim: Simulation, p: HandshakeParams) -> dict[str, float]:
+    """The arm angles that put the palm at the handshake target (placo IK)."""
+    return ArmIK(sim.model).solve(p.target_m, HANDSHAKE_SEED, "scenario.target_m")
+
+
+def handshake_trajectory(
+    sim: Simulation, p: HandshakeParams, pose: dict[str, float] | None = None
+) -> GestureTrajectory:
+    """Reach, hold for the grip (``p.contact_s``), return; ``pose``: a known IK solution."""
+    pose = pose if pose is not None else handshake_pose(sim, p)
     trajectory = GestureTrajectory(_rest())
     trajectory.move(pose, p.reach_s, "scenario.reach_s").hold(p.pre_contact_s)
     trajectory.mark("grip")
@@ -198,27 +205,35 @@ def wave_trajectory(sim: Simulation, p: WaveParams) -> GestureTrajectory:
 
 
 def _run(config: Config, progress, build, person, region, grip_key=None):
-    p = config.scenario
     with Simulation(config) as sim:
-        trajectory = build(sim, p)
-        sim.reset(trajectory(0.0)[0])
-        load = person(sim, p, trajectory)
-        if load is not None:
-            sim.loads.append(load)
-        recorder = Recorder()
-        chunks = 20
-        for k in range(chunks):
-            sim.run(trajectory.duration_s / chunks, trajectory, recorder)
-            if progress is not None:
-                progress((k + 1) / chunks)
-        log = recorder.arrays()
-        grip = trajectory.marks.get(grip_key) if grip_key else None
-        target = getattr(p, "target_m", None)
-        metrics = safety_metrics(log, sim.robot, region, grip, target)
-        metrics["gesture_marks_s"] = trajectory.marks
-        metrics["gesture_duration_s"] = trajectory.duration_s
-        metrics["peak_speed_fraction"] = trajectory.speed_fractions
-        robot = sim.robot
+        trajectory = build(sim, config.scenario)
+        return simulate(sim, trajectory, person, region, grip_key, progress)
+
+
+def simulate(sim: Simulation, trajectory, person, region, grip_key=None, progress=None):
+    """Run ``trajectory`` with ``person`` in ``sim`` (reset first: a world can be reused) and
+    return the result with :mod:`sea_arm.safety`'s metrics."""
+    config = sim.config
+    p = config.scenario
+    sim.loads.clear()
+    sim.reset(trajectory(0.0)[0])
+    load = person(sim, p, trajectory)
+    if load is not None:
+        sim.loads.append(load)
+    recorder = Recorder()
+    chunks = 20
+    for k in range(chunks):
+        sim.run(trajectory.duration_s / chunks, trajectory, recorder)
+        if progress is not None:
+            progress((k + 1) / chunks)
+    log = recorder.arrays()
+    grip = trajectory.marks.get(grip_key) if grip_key else None
+    target = getattr(p, "target_m", None)
+    metrics = safety_metrics(log, sim.robot, region, grip, target)
+    metrics["gesture_marks_s"] = trajectory.marks
+    metrics["gesture_duration_s"] = trajectory.duration_s
+    metrics["peak_speed_fraction"] = trajectory.speed_fractions
+    robot = sim.robot
     return ScenarioResult(metrics, log, {"safety": lambda: _figure(log, robot, metrics, config)})
 
 

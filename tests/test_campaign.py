@@ -1,0 +1,193 @@
+"""Campaigns: resume after a kill, failure rows, the same rows on every backend and worker
+count, and a summary that agrees with its rows."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from sea_arm import campaign
+from sea_arm.campaign import read_rows, run_campaign
+
+SAMPLES = 16
+
+
+def _rows(folder) -> dict[int, dict]:
+    return {
+        k: {f: v for f, v in r.items() if f != "wall_s"}
+        for k, r in read_rows(Path(folder) / "rows.jsonl").items()
+    }
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reference")
+    summary = run_campaign("handshake", SAMPLES, 11, out, workers=2)
+    return out, summary
+
+
+def test_two_workers_equal_one(reference, tmp_path):
+    out, _ = reference
+    run_campaign("handshake", SAMPLES, 11, tmp_path, workers=1)
+    assert _rows(tmp_path) == _rows(out)
+    assert len(_rows(out)) == SAMPLES
+
+
+def test_resume_after_a_kill(reference, tmp_path):
+    out, _ = reference
+    command = [
+        sys.executable,
+        "-m",
+        "sea_arm.cli",
+        "campaign",
+        "handshake",
+        "--samples",
+        str(SAMPLES),
+        "--seed",
+        "11",
+        "--workers",
+        "2",
+        "--out",
+        str(tmp_path),
+        "--quiet",
+    ]
+    process = subprocess.Popen(command, start_new_session=True)
+    rows_path = tmp_path / "rows.jsonl"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        if rows_path.exists() and len(rows_path.read_text().splitlines()) >= 4:
+            break
+        time.sleep(0.05)
+    os.killpg(process.pid, signal.SIGKILL)  # the campaign and its workers, mid-run
+    process.wait()
+    partial = len(read_rows(rows_path))
+    assert 4 <= partial < SAMPLES
+    summary = run_campaign("handshake", SAMPLES, 11, tmp_path, workers=2)
+    assert summary["computed_now"] == SAMPLES - partial
+    lines = [
+        json.loads(line)
+        for line in rows_path.read_text().splitlines()
+        if line.strip() and line.strip().endswith("}")
+    ]
+    indices = [row["index"] for row in lines]
+    assert sorted(set(indices)) == list(range(SAMPLES))
+    assert len(indices) == len(set(indices))  # every sample exactly once
+    assert _rows(tmp_path) == _rows(out)
+
+
+def test_a_failing_run_is_a_row(tmp_path, monkeypatch):
+    real = campaign.World.run
+
+    def flaky(self, sample):
+        if sample.index == 3:
+            raise RuntimeError("simulated crash")
+        return real(self, sample)
+
+    monkeypatch.setattr(campaign.World, "run", flaky)
+    monkeypatch.setattr(campaign, "_WORLDS", {})
+    summary = run_campaign("handshake", 6, 11, tmp_path, workers=1)
+    rows = read_rows(tmp_path / "rows.jsonl")
+    assert len(rows) == 6 and summary["errors"] == 1
+    assert rows[3]["error"] == "RuntimeError: simulated crash" and not rows[3]["ok"]
+    assert all(rows[k]["error"] is None for k in rows if k != 3)
+
+
+def test_summary_agrees_with_the_rows(reference):
+    out, summary = reference
+    rows = list(read_rows(out / "rows.jsonl").values())
+    assert summary["rows"] == len(rows) == SAMPLES
+    assert summary["safe"] == sum(r["ok"] for r in rows)
+    overload = sum(any(r["metrics"]["servo_overload"].values()) for r in rows)
+    assert summary["pass_rate"]["servo overload"] == pytest.approx(1 - overload / len(rows))
+    false = sum(sum(r["metrics"]["false_switches"].values()) > 0 for r in rows)
+    assert summary["pass_rate"]["false switches"] == pytest.approx(1 - false / len(rows))
+    loads = sorted((r["peak_servo_load"] for r in rows), reverse=True)
+    assert [c["peak_servo_load"] for c in summary["worst_cases"]] == loads[:5]
+    assert (out / "envelope.png").stat().st_size > 10_000
+    worst = summary["worst_cases"][0]
+    assert worst["replay"].startswith("sea-arm run handshake --config ")
+    assert Path(worst["replay"].split("--config ")[1].split()[0]).exists()
+
+
+def test_variations_and_bad_input(tmp_path):
+    samples = campaign.draw_samples(8, 5, ["controller_mode", "ks_scale"])
+    assert {s.variation["controller_mode"] for s in samples} <= {"sea-hybrid", "sea-pid", "rigid"}
+    assert all(0.8 <= s.variation["ks_scale"] <= 1.25 for s in samples)
+    # a variation keeps the people of the same seed
+    assert [s.person for s in samples] == [s.person for s in campaign.draw_samples(8, 5)]
+    from sea_arm.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="--vary"):
+        campaign.draw_samples(2, 0, ["gravity"])
+    with pytest.raises(ConfigError, match="a campaign scenario"):
+        run_campaign("wave", 2, 0, tmp_path)
+    run_campaign("handshake", 1, 0, tmp_path / "c", workers=1)
+    with pytest.raises(ConfigError, match="same campaign"):
+        run_campaign("handshake", 1, 1, tmp_path / "c", workers=1)
+
+
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+def test_dask_backend_gives_the_same_rows(reference, tmp_path):
+    dask = shutil.which("dask", path=str(Path(sys.executable).parent))
+    assert dask, "the dask CLI comes with the project's dev dependencies"
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
+    processes = [
+        subprocess.Popen(
+            [dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+    ]
+    try:
+        time.sleep(2.0)
+        for _ in range(2):
+            processes.append(
+                subprocess.Popen(
+                    [
+                        dask,
+                        "worker",
+                        address,
+                        "--nworkers",
+                        "1",
+                        "--nthreads",
+                        "1",
+                        "--host",
+                        "127.0.0.1",
+                        "--no-dashboard",
+                    ],
+                    env=env,
+                    stdout=subprocess.DEVNULL,
+                    stderr=subprocess.DEVNULL,
+                )
+            )
+        out, _ = reference
+        summary = run_campaign(
+            "handshake", SAMPLES, 11, tmp_path, backend="dask", scheduler=address
+        )
+        assert summary["rows"] == SAMPLES
+        assert _rows(tmp_path) == _rows(out)
+    finally:
+        for process in processes[::-1]:
+            process.terminate()
+        for process in processes:
+            try:
+                process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                process.kill()
