@@ -15,7 +15,6 @@ Dask distributed cluster, ``--scheduler tcp://HOST:PORT``; ``pip install 'sea-ar
 from __future__ import annotations
 
 import json
-import math
 import os
 import time
 import traceback
@@ -28,6 +27,7 @@ import numpy as np
 from .config import CONTROLLER_MODES, Config, merge
 from .errors import ConfigError
 from .population import RANGES, Person, peak_servo_load, verdict
+from .runner import _jsonable
 
 SCENARIOS = ("handshake",)  # campaigns draw people for these scenarios
 # documented variations (uniform unless a list of choices), drawn with --vary NAME
@@ -168,22 +168,7 @@ def run_sample(scenario: str, sets: tuple[str, ...], sample: Sample) -> dict:
             }
         )
     row["wall_s"] = round(time.perf_counter() - started, 4)
-    return _plain(row)
-
-
-def _plain(value):
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if isinstance(value, (np.floating, float)):
-        value = float(value)
-        return value if math.isfinite(value) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value
+    return _jsonable(row)
 
 
 def read_rows(path: Path) -> dict[int, dict]:

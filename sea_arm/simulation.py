@@ -8,6 +8,7 @@ this class. It creates a private ``DIRECT`` client (nothing global), loads the r
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
@@ -26,11 +27,13 @@ def _cross(a: Vector, b: Vector) -> Vector:
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-class ExternalLoad:
-    """Something that pushes on the robot; :meth:`apply` is called before every physics step."""
+class ExternalLoad(ABC):
+    """Something that pushes on the robot; :meth:`apply` is called before every physics step
+    (and ``record(recorder)``, if it has one, at every logged instant)."""
 
-    def apply(self, sim: Simulation, time_s: float) -> None:  # pragma: no cover - interface
-        raise NotImplementedError
+    @abstractmethod
+    def apply(self, sim: Simulation, time_s: float) -> None:
+        """Apply this step's forces (PyBullet clears them after the step)."""
 
 
 @dataclass

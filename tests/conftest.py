@@ -35,3 +35,29 @@ def config_for(robot: str, **sections):
     import dataclasses
 
     return dataclasses.replace(default_config(robot), **sections)
+
+
+def assert_gravity_agrees(
+    client_id: int, body: int, model: RobotModel, samples: int, seed: int, tol_nm: float
+) -> None:
+    """PyBullet's inverse dynamics at rest equal Pinocchio's generalised gravity, joint by joint
+    (matched by name), at ``samples`` seeded random configurations within the limits; and both
+    know the same movable joints."""
+    import numpy as np
+
+    order = [
+        pb.getJointInfo(body, j, physicsClientId=client_id)[1].decode()
+        for j in range(pb.getNumJoints(body, physicsClientId=client_id))
+        if pb.getJointInfo(body, j, physicsClientId=client_id)[2] != pb.JOINT_FIXED
+    ]
+    assert sorted(order) == sorted(model.dof_names)
+    rng = np.random.default_rng(seed)
+    zeros = [0.0] * len(order)
+    for _ in range(samples):
+        positions = {n: float(rng.uniform(*model.position_limits[n])) for n in order}
+        tau_pb = pb.calculateInverseDynamics(
+            body, [positions[n] for n in order], zeros, zeros, physicsClientId=client_id
+        )
+        tau_pin = model.gravity(model.q_from_dict(positions))
+        for name, tau in zip(order, tau_pb, strict=True):
+            assert tau == pytest.approx(tau_pin[model.v_index[name]], abs=tol_nm), name

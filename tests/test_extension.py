@@ -20,6 +20,8 @@ from sea_arm.model import RobotModel
 from sea_arm.presets import ROBOTS, URDF_DIR
 from sea_arm.seaify import PRESETS, SeaPreset
 
+from .conftest import assert_gravity_agrees
+
 KUKA = os.path.join(pybullet_data.getDataPath(), "kuka_iiwa", "model.urdf")
 DYNAMICS_TOL = 1e-9  # M(q), g(q) of the seaified arm vs ours
 
@@ -69,22 +71,7 @@ def test_seaified_urdf_passes_the_consistency_checks(tmp_path, capfd):
         pb.setGravity(0, 0, -9.81, physicsClientId=client)
         body = _load(client, out)
         model = RobotModel(out)
-        names = [
-            pb.getJointInfo(body, j, physicsClientId=client)[1].decode()
-            for j in range(pb.getNumJoints(body, physicsClientId=client))
-            if pb.getJointInfo(body, j, physicsClientId=client)[2] != pb.JOINT_FIXED
-        ]
-        assert sorted(names) == sorted(model.dof_names)
-        rng = np.random.default_rng(5)
-        for _ in range(10):
-            q = {n: float(rng.uniform(*model.position_limits[n])) for n in names}
-            zeros = [0.0] * len(names)
-            tau = pb.calculateInverseDynamics(
-                body, [q[n] for n in names], zeros, zeros, physicsClientId=client
-            )
-            g = model.gravity(model.q_from_dict(q))
-            for name, value in zip(names, tau, strict=True):
-                assert value == pytest.approx(g[model.v_index[name]], abs=1e-8)
+        assert_gravity_agrees(client, body, model, samples=10, seed=5, tol_nm=1e-8)
     finally:
         pb.disconnect(client)
     out_text, err_text = capfd.readouterr()

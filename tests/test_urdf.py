@@ -11,7 +11,7 @@ import pytest
 
 from sea_arm.presets import ROBOTS, URDF_DIR
 
-from .conftest import config_for, load
+from .conftest import assert_gravity_agrees, config_for, load
 
 GRAVITY_TOL_NM = 1e-9  # PyBullet vs Pinocchio gravity torques [N m]
 MASS_TOL_KG = 1e-9
@@ -52,21 +52,7 @@ def test_joint_names_and_masses_agree(client, robot_name):
 def test_gravity_torques_agree_at_random_configurations(client, robot_name):
     body, model = load(client, robot_name)
     pb.setGravity(0, 0, -9.81, physicsClientId=client)
-    order = [
-        pb.getJointInfo(body, j, physicsClientId=client)[1].decode()
-        for j in range(pb.getNumJoints(body, physicsClientId=client))
-        if pb.getJointInfo(body, j, physicsClientId=client)[2] != pb.JOINT_FIXED
-    ]
-    rng = np.random.default_rng(7)
-    for _ in range(25):
-        positions = {n: float(rng.uniform(*model.position_limits[n])) for n in order}
-        zeros = [0.0] * len(order)
-        tau_pb = pb.calculateInverseDynamics(
-            body, [positions[n] for n in order], zeros, zeros, physicsClientId=client
-        )
-        tau_pin = model.gravity(model.q_from_dict(positions))
-        for name, tau in zip(order, tau_pb, strict=True):
-            assert tau == pytest.approx(tau_pin[model.v_index[name]], abs=GRAVITY_TOL_NM), name
+    assert_gravity_agrees(client, body, model, samples=25, seed=7, tol_nm=GRAVITY_TOL_NM)
 
 
 def test_random_servo_commands_for_one_second(capfd, robot_name):

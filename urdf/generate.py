@@ -182,10 +182,8 @@ def add_rigid(urdf, name, parent, child, xyz, axis, limits_deg, servo, rotor_rpy
     urdf.joint(f"{name}_output", "fixed", rotor, child, (0, 0, 0))
 
 
-def bench() -> str:
-    """The paper's 1-DOF bench (sections 3.1, 4.1, 4.2): one SEA in the vertical x-z plane."""
-    u = UrdfWriter("sea_bench", "1-DOF SEA bench: MX-28 + TPU spring driving an arm link.")
-    # Stand with the servo body (MX-28, 77 g) clamped on top.
+def add_stand(u: UrdfWriter) -> None:
+    """The bench's and the rig's stand (1.5 kg), the servo body (MX-28, 77 g) clamped on top."""
     u.link(
         "stand",
         1.5,
@@ -194,6 +192,12 @@ def bench() -> str:
         visuals=[(box(0.12, 0.12, 0.30), (0, 0, 0.15), (0, 0, 0), "servo")],
         collisions=[(box(0.12, 0.12, 0.30), (0, 0, 0.15), (0, 0, 0))],
     )
+
+
+def bench() -> str:
+    """The paper's 1-DOF bench (sections 3.1, 4.1, 4.2): one SEA in the vertical x-z plane."""
+    u = UrdfWriter("sea_bench", "1-DOF SEA bench: MX-28 + TPU spring driving an arm link.")
+    add_stand(u)
     axis = (0, -1, 0)  # positive angle swings the arm from hanging (0) towards +x and up
     add_sea(u, "bench", "stand", "bench_arm", (0, -0.08, 0.30), axis, (-30, 210), "MX-28")
     # Arm: printed beam 0.15 m, 0.10 kg, plus the 0.05 m-radius flywheel (0.04 kg) on the axis.
@@ -228,14 +232,7 @@ def rig() -> str:
     driving a 0.05 m-radius flywheel whose centre of mass is on the axis, so that only the hanging
     masses load it."""
     u = UrdfWriter("sea_rig", "SEA test rig: MX-28 + TPU spring + 0.05 m flywheel for masses.")
-    u.link(
-        "stand",
-        1.5,
-        (0, 0, 0.15),
-        box_inertia(1.5, 0.12, 0.12, 0.30),
-        visuals=[(box(0.12, 0.12, 0.30), (0, 0, 0.15), (0, 0, 0), "servo")],
-        collisions=[(box(0.12, 0.12, 0.30), (0, 0, 0.15), (0, 0, 0))],
-    )
+    add_stand(u)
     add_sea(u, "rig", "stand", "flywheel", (0, -0.08, 0.30), (0, -1, 0), (-180, 180), "MX-28")
     # aluminium disc: heavy enough to keep the stiff hard stop stable at 1 kHz
     fly_mass, fly_r = 0.2, 0.05

@@ -9,6 +9,7 @@ and physics runs at 1 kHz. No second copy of the physics: the worlds are
 from __future__ import annotations
 
 import math
+from abc import abstractmethod
 
 import gymnasium as gym
 import numpy as np
@@ -121,12 +122,13 @@ class SeaArmEnv(gym.Env):
 
     # --- to specialise ---------------------------------------------------------------------
 
+    @abstractmethod
     def make_gesture(self):
-        raise NotImplementedError
+        """The reference: ``t -> (arm angles, velocities)`` by servo name."""
 
+    @abstractmethod
     def make_person(self, rng: np.random.Generator):
         """The episode's person (an ExternalLoad or None), drawn from ``rng``."""
-        raise NotImplementedError
 
     # --- Gymnasium API ---------------------------------------------------------------------
 
