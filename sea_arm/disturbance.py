@@ -14,7 +14,7 @@ import numpy as np
 import pybullet as pb
 
 from .errors import ConfigError
-from .simulation import ExternalLoad, Simulation, _cross
+from .simulation import ExternalLoad, Simulation, _cross, joint_axis_in_world
 
 
 @dataclass(frozen=True)
@@ -89,14 +89,10 @@ class TipPush(ExternalLoad):
         if magnitude == 0.0:
             return
         cid, body = sim.client_id, sim.body_id
-        j = sim.robot.joint_map.joint_index[self.joint]
+        _, origin, axis = joint_axis_in_world(sim, self.joint)
         link = sim.robot.joint_map.link_index[self.link]
-        axis_local = pb.getJointInfo(body, j, physicsClientId=cid)[13]
-        joint_state = pb.getLinkState(body, j, computeForwardKinematics=True, physicsClientId=cid)
-        rot = pb.getMatrixFromQuaternion(joint_state[5])
-        axis = tuple(sum(rot[3 * r + c] * axis_local[c] for c in range(3)) for r in range(3))
         tip = pb.getLinkState(body, link, computeForwardKinematics=True, physicsClientId=cid)[4]
-        lever = tuple(t - o for t, o in zip(tip, joint_state[4], strict=True))
+        lever = tuple(t - o for t, o in zip(tip, origin, strict=True))
         tangent = _cross(axis, lever)
         norm = math.sqrt(sum(v * v for v in tangent))
         force = tuple(magnitude * v / norm for v in tangent)

@@ -27,6 +27,18 @@ def _cross(a: Vector, b: Vector) -> Vector:
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
+def joint_axis_in_world(sim: Simulation, joint: str) -> tuple[int, Vector, Vector]:
+    """PyBullet index, world origin [m] and world unit axis of ``joint`` (the URDF frame of its
+    child link is the joint frame)."""
+    cid, body = sim.client_id, sim.body_id
+    index = sim.robot.joint_map.joint_index[joint]
+    axis_local = pb.getJointInfo(body, index, physicsClientId=cid)[13]
+    state = pb.getLinkState(body, index, computeForwardKinematics=True, physicsClientId=cid)
+    rot = pb.getMatrixFromQuaternion(state[5])
+    axis = tuple(sum(rot[3 * r + c] * axis_local[c] for c in range(3)) for r in range(3))
+    return index, state[4], axis
+
+
 class ExternalLoad(ABC):
     """Something that pushes on the robot; :meth:`apply` is called before every physics step
     (and ``record(recorder)``, if it has one, at every logged instant)."""
@@ -74,12 +86,7 @@ class AxisTorque(ExternalLoad):
         if torque == 0.0:
             return
         cid, body = sim.client_id, sim.body_id
-        j = sim.robot.joint_map.joint_index[self.joint]
-        axis_local = pb.getJointInfo(body, j, physicsClientId=cid)[13]
-        state = pb.getLinkState(body, j, computeForwardKinematics=True, physicsClientId=cid)
-        origin, orientation = state[4], state[5]
-        rot = pb.getMatrixFromQuaternion(orientation)
-        axis = tuple(sum(rot[3 * r + c] * axis_local[c] for c in range(3)) for r in range(3))
+        j, origin, axis = joint_axis_in_world(sim, self.joint)
         helper = (1.0, 0.0, 0.0) if abs(axis[0]) < 0.9 else (0.0, 1.0, 0.0)
         u = _cross(axis, helper)
         norm = math.sqrt(sum(v * v for v in u))
