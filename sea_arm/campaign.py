@@ -207,11 +207,13 @@ def run_campaign(
         raise ConfigError("scenario", scenario, f"a campaign scenario: {', '.join(SCENARIOS)}")
     if samples < 1:
         raise ConfigError("--samples", samples, "an integer >= 1")
+    if seed < 0:
+        raise ConfigError("--seed", seed, "an integer >= 0")
     if backend not in ("local", "dask"):
         raise ConfigError("--backend", backend, "local or dask")
     if backend == "dask" and not scheduler:
         raise ConfigError("--scheduler", scheduler, "a Dask scheduler address, tcp://HOST:PORT")
-    workers = workers or os.cpu_count() or 1
+    workers = workers if workers is not None else (os.cpu_count() or 1)
     if workers < 1:
         raise ConfigError("--workers", workers, "an integer >= 1")
     sets = tuple(sets)
@@ -309,7 +311,7 @@ def summarise(rows: dict[int, dict], scenario, sets, out: Path, seed, samples) -
     ordered = [rows[k] for k in sorted(rows)]
     finished = [r for r in ordered if r.get("error") is None]
     n = len(ordered)
-    pass_rate = {}
+    pass_rate = {}  # over every row: a run that raised passes no criterion
     for criterion in CRITERIA:
         failing = sum(
             any(
@@ -319,7 +321,7 @@ def summarise(rows: dict[int, dict], scenario, sets, out: Path, seed, samples) -
             )
             for r in finished
         )
-        pass_rate[criterion] = 1.0 - failing / len(finished) if finished else None
+        pass_rate[criterion] = (len(finished) - failing) / n if n else None
     worst = sorted(finished, key=lambda r: -r["peak_servo_load"])[:5]
     worst_cases = []
     for row in worst:

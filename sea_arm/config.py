@@ -261,6 +261,14 @@ class Config:
                     f"must be below the {servo.model}'s maximum torque "
                     f"{servo.max_torque_nm:.3f} N m",
                 )
+        _check(isinstance(self.seed, int) and self.seed >= 0, "seed", self.seed, "an integer >= 0")
+        ratio = self.physics.rate_hz / self.controller.rate_hz
+        _check(
+            ratio >= 1 and abs(ratio - round(ratio)) < 1e-9,
+            "controller.rate_hz",
+            self.controller.rate_hz,
+            f"the physics rate ({self.physics.rate_hz:g} Hz) divided by a whole number",
+        )
         if self.robot == CUSTOM_ROBOT:  # attached to a user's URDF: SeaRobot checks the names
             return
         preset = ROBOTS[self.robot]
@@ -352,6 +360,9 @@ def _coerce(tp: Any, value: Any, key: str, default: Any) -> Any:
         return out
     if origin is tuple:
         _check(isinstance(value, (list, tuple)), key, value, "a list of numbers")
+        args = typing.get_args(tp)
+        if args and args[-1] is not Ellipsis:
+            _check(len(value) == len(args), key, value, f"a list of {len(args)} numbers")
         return tuple(_coerce(float, v, key, None) for v in value)
     if tp is bool:
         _check(isinstance(value, bool), key, value, "true or false")

@@ -73,8 +73,8 @@ class InteractionEstimator:
         for name, v in self.spring_v.items():
             spring = self.springs[name]
             tau = -spring.torque(deflections[v], 0.0)
-            if self.cfg.inertial:
-                tau -= spring.damping_nm_s_per_rad * float(self.velocity[v])
+            if self.cfg.inertial:  # tau_spring = -Ks theta - c theta_dot: its damping part
+                tau += spring.damping_nm_s_per_rad * float(self.velocity[v])
             if loads is not None:
                 tau += loads[v]
             out[name] = tau

@@ -58,7 +58,10 @@ class Person:
             "shake_delay_s": SHAKE_DELAY_S,
             "shake_duration_s": min(MAIN_SHAKE_S, contact - SHAKE_DELAY_S - 0.1),
             "tug_force_n": list(self.tug_force_n),
-            "tug_start_s": d["tug_start_s"],
+            # the tug ends within the contact: a short grip brings a late tug forward
+            "tug_start_s": min(
+                d["tug_start_s"], contact - TUG_RISE_S - d["tug_hold_s"] - TUG_RELEASE_S
+            ),
             "tug_rise_s": TUG_RISE_S,
             "tug_hold_s": d["tug_hold_s"],
             "tug_release_s": TUG_RELEASE_S,

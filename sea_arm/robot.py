@@ -31,6 +31,7 @@ from .sensors import SERVO_RESOLUTION_RAD, AngleSensor
 from .servo import DynamixelServo
 from .spring import SpringModel
 
+SPRING_LIMIT_OPEN_RAD = math.pi / 2  # the springs' PyBullet limits, far past any hard stop
 LOCK_FORCE_NM = 1.0e3  # maximum torque of the constraint that locks a spring in rigid mode [N m]
 EQUILIBRIUM_ITERATIONS = 30  # fixed-point iterations for the springs' gravity deflection, cold
 # Per controller period, warm-started from the last period: each iteration shrinks the error by
@@ -104,9 +105,11 @@ class SeaRobot:
                 if name not in model.servo_joints or (
                     table == "springs" and name not in self.sea_names
                 ):
-                    raise ConfigError(f"{table}.{name}", name,
-                                      f"a joint of {model.urdf_path.name}: "
-                                      f"{', '.join(model.servo_joints)}")  # fmt: skip
+                    raise ConfigError(
+                        f"{table}.{name}",
+                        name,
+                        f"a joint of {model.urdf_path.name}: {', '.join(model.servo_joints)}",
+                    )
 
         self.springs = {s.name: SpringModel.from_config(config.springs[s.name]) for s in model.seas}
         quantised = config.sensors.servo_quantisation and not config.sensors.ideal
@@ -236,8 +239,11 @@ class SeaRobot:
 
     def _configure_pybullet(self) -> None:
         cid, body = self.client_id, self.body_id
-        managed = [j for n, j in zip(self.model.dof_names, self._all_indices, strict=True)
-                   if n not in self.unmanaged]  # fmt: skip
+        managed = [
+            j
+            for n, j in zip(self.model.dof_names, self._all_indices, strict=True)
+            if n not in self.unmanaged
+        ]
         # PyBullet's default link damping (0.04) off: on the whole body when it is all ours,
         # on the links of the joints we drive when the user drives some of them
         links = (
@@ -256,6 +262,16 @@ class SeaRobot:
         pb.setJointMotorControlArray(
             body, managed, pb.VELOCITY_CONTROL, forces=[0.0] * len(managed), physicsClientId=cid
         )
+        # PyBullet enforces a URDF joint limit as a rigid constraint: open the springs' limits
+        # so that the spring model's own hard stop (SpringModel) is the one that acts
+        for sea in self.model.seas:
+            pb.changeDynamics(
+                body,
+                self.joint_map.joint_index[sea.spring],
+                jointLowerLimit=-SPRING_LIMIT_OPEN_RAD,
+                jointUpperLimit=SPRING_LIMIT_OPEN_RAD,
+                physicsClientId=cid,
+            )
         if self.locked_seas:
             springs = self.joint_map.indices(
                 [s.spring for s in self.model.seas if s.name in self.locked_seas]
@@ -356,8 +372,11 @@ class SeaRobot:
             pb.resetJointState(
                 body, self.joint_map.joint_index[joint], motor, 0.0, physicsClientId=cid
             )
-        clamped = [name for name in self.model.dof_names if name in self.clamped
-                   or (name.endswith("_spring") and name[:-7] in self.held_joints)]  # fmt: skip
+        clamped = [
+            name
+            for name in self.model.dof_names
+            if name in self.clamped or (name.endswith("_spring") and name[:-7] in self.held_joints)
+        ]
         if clamped:
             pb.setJointMotorControlArray(
                 body,

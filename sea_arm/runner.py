@@ -17,6 +17,7 @@ import numpy as np
 from . import scenarios
 from .config import Config, default_config, dump_toml, load_toml, merge, parse_set
 from .errors import ConfigError
+from .presets import ROBOTS
 
 
 def build_config(
@@ -49,8 +50,10 @@ def build_config(
                 f"not supported by {scenario_name} (bench scenarios only)",
             )
         robot = "arm"
-        if isinstance(single_joint, str):
+        seas = ROBOTS["arm"].default_ks_nm_per_deg
+        if isinstance(single_joint, str) and single_joint in seas:
             layers.append(scenario.single_joint_defaults(single_joint))
+        # else: Config refuses the name below, with the list of SEA joints
     config = default_config(robot, scenario.params_type())
     for layer in layers + user:
         if "robot" in layer and layer["robot"] != robot:

@@ -3,6 +3,8 @@ paper"), and the direction in which results move when a parameter changes."""
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from sea_arm.runner import build_config, run_scenario
@@ -58,9 +60,14 @@ def test_fixed_reference_yields_only_above_threshold(fixed):
     m = fixed
     assert m["switch_count"] == 2  # the two pushes above tau0, none of the two below
     assert m["reference_shift_below_threshold_deg"] == 0.0  # reference untouched below tau0
-    # below tau0 the arm moves by the spring's passive deflection plus the servo's P-loop
+    # below tau0 the arm moves by the spring's measured deflection plus the servo's P-loop
     # compliance (0.09 N m / 6.37 N m/rad = 0.8 deg), not more
-    assert m["deviation_below_threshold_deg"] <= m["passive_deflection_deg"] + 1.0
+    servo_compliance_deg = math.degrees(0.09 / (4 * 4096 / (2 * math.pi) / 1023 * 2.5))
+    spring = m["spring_change_below_threshold_deg"]
+    assert spring == pytest.approx(
+        m["passive_deflection_deg"], abs=0.3
+    )  # tau / Ks, 0.3 deg encoder
+    assert m["deviation_below_threshold_deg"] <= spring + servo_compliance_deg + 0.2
     assert m["max_deviation_deg"] > 10.0  # and it does yield above
     assert m["recovery_time_s"] is not None and m["recovery_time_s"] < 3.0
 
@@ -83,6 +90,7 @@ def test_sine_disturbed_respects_the_upper_limit(tmp_path):
     m = run(tmp_path, "bench-sine-disturbed")
     assert m["switch_count"] >= 1
     assert m["ref_mod_max_deg"] <= UPPER_LIMIT_DEG + 1e-6
+    assert m["ref_mod_max_deg"] > UPPER_LIMIT_DEG - 0.5  # the push did drive it to the limit
     assert m["max_reference_shift_deg"] > 5.0
     assert m["reconverge_time_s"] is not None and m["reconverge_time_s"] < 3.0
 

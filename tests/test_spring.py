@@ -43,20 +43,24 @@ def test_static_load_gives_tau_over_ks(load_nm):
     assert deflection == pytest.approx(load_nm / ks, abs=STATIC_TOL_RAD)
 
 
-def test_hard_stop_holds_twice_the_design_torque():
-    config = _bench_without_gravity()
+@pytest.mark.parametrize("ratio", [30.0, 5.0])
+def test_hard_stop_holds_twice_the_design_torque(ratio):
+    """Settled deflection under twice the design torque = the closed form of the stop model,
+    theta = (tau + K_stop theta_stop) / (Ks + K_stop), K_stop = ratio Ks; a linear spring would
+    sit at 20 deg."""
+    config = _bench_without_gravity(hard_stop_stiffness_ratio=ratio)
     spring = config.springs["bench"]
-    design_torque = spring.ks_nm_per_deg * spring.design_deflection_deg
+    ks = spring.ks_nm_per_deg * 180 / math.pi
+    torque = 2.0 * spring.ks_nm_per_deg * spring.design_deflection_deg
     with Simulation(config) as sim:
         sim.reset({"bench": 0.0})
-        sim.loads.append(AxisTorque("bench_spring", lambda t: 2.0 * design_torque))
-        peak = 0.0
-        for _ in range(200):
-            sim.run(0.01)
-            peak = max(peak, abs(sim.robot.joint_positions()["bench_spring"]))
-    # a linear spring would reach 20 deg; the stop (30 x Ks past 12 deg) keeps it near 12.5 deg
-    assert math.degrees(peak) < spring.hard_stop_deg + 1.0
-    assert math.degrees(peak) > spring.hard_stop_deg
+        sim.loads.append(AxisTorque("bench_spring", lambda t: torque))
+        sim.run(3.0)
+        settled = sim.robot.joint_positions()["bench_spring"]
+    stop = math.radians(spring.hard_stop_deg)
+    expected = (torque + ratio * ks * stop) / (ks + ratio * ks)
+    assert settled == pytest.approx(expected, abs=math.radians(0.05))
+    assert math.degrees(settled) < 20.0
 
 
 def _mechanical_energy(sim, velocities):

@@ -134,6 +134,9 @@ class SeaArmEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
+        # sensor noise from the episode's generator too: reset(seed=...) fixes everything
+        sensor_rng = np.random.default_rng(int(self.np_random.integers(2**63)))
+        self.robot.servo_sensor.rng = self.robot.spring_sensor.rng = sensor_rng
         self.sim.loads.clear()
         self.sim.reset(self.gesture(0.0)[0])
         self._person = self.make_person(self.np_random)

@@ -165,6 +165,7 @@ def run_fixed(config: Config, progress=None) -> ScenarioResult:
         "passive_deflection_deg": max((abs(q.force_n) * lever / ks for q in sub), default=0.0)
         * 180.0
         / math.pi,
+        "spring_change_below_threshold_deg": _spring_change(log, j, sub, t),
         "reference_shift_below_threshold_deg": float(np.abs(ref_shift_deg[sub_window]).max())
         if sub_window.any()
         else 0.0,
@@ -175,6 +176,19 @@ def run_fixed(config: Config, progress=None) -> ScenarioResult:
     metrics.update(held_joint_motion(log, subject))
     figure = _figure_fixed(log, j, reference, tau0)
     return ScenarioResult(metrics, log, {"fixed_reference": figure})
+
+
+def _spring_change(log, j: str, pushes, t) -> float:
+    """Largest measured change of the spring deflection during the given pushes, from its value
+    when each push starts [deg]."""
+    spring = log[f"{j}.spring_rad"]
+    change = 0.0
+    for push in pushes:
+        window = (t >= push.start_s) & (t < push.end_s + PUSH_SETTLE_S)
+        if window.any():
+            start = spring[np.argmax(t >= push.start_s)]
+            change = max(change, float(np.degrees(np.abs(spring[window] - start).max())))
+    return change
 
 
 def _sine(p: SineParams, no_load_speed: float, j: str):
