@@ -28,10 +28,11 @@ from ..safety import ISO_BODY_MODEL, safety_metrics
 from ..simulation import Recorder, Simulation
 from . import Scenario, ScenarioResult, register
 
-# At gesture speed the shoulder's inertial torque reaches 0.60 N m, over its 0.5 N m threshold:
-# a gravity-only estimate reads it as a push (5 false switches in "wave"). The estimator's
-# inertial term, on angles low-pass filtered at 5 Hz, brings it to 0.33 N m and no false switch
-# (at 10 Hz the differentiated encoder noise is larger than the effect).
+# At gesture speed the shoulder's inertial torque reads as a push with a gravity-only estimate
+# (0.60 N m in the untouched wave: 5 false switches at a 0.5 N m threshold). The estimator's
+# inertial term, on angles low-pass filtered at 5 Hz, brings the untouched wave to 0.37 N m and
+# the untouched handshake to 0.54 N m (at 10 Hz the differentiated encoder noise is larger than
+# the effect); the shoulder's threshold is 0.7 N m (presets.py).
 ARM_DEFAULTS = {"estimator": {"inertial": True, "velocity_filter_hz": 5.0}}
 
 REST_DEG = {"shoulder_pitch": 5.0, "shoulder_roll": 5.0, "upper_arm_yaw": 0.0, "elbow": 15.0}
