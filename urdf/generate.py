@@ -31,7 +31,9 @@ ARMATURE = {"MX-28": 0.004, "MX-64": 0.012, "MX-106": 0.0266}
 HUB_MASS = 0.02
 ROTOR_MASS = 0.005
 # Spring hard stop [deg]: the coils of the TPU spring touch a little past the 10 deg design
-# deflection. Modelling choice; the URDF limit mirrors SpringParams.hard_stop_deg.
+# deflection. Modelling choice; the URDF limit mirrors SpringConfig.hard_stop_deg for Pinocchio and
+# placo. In PyBullet, SeaRobot opens it (a URDF limit there is a rigid constraint): the spring
+# model's own stop acts.
 SPRING_LIMIT_DEG = 12.0
 
 
