@@ -158,7 +158,6 @@ class SeaRobot:
         self.driven = [n for n in self.servo_names if n not in self.held_joints]
         skip = locked | self.clamped | set(self.unmanaged)
         torque_joints = [n for n in model.dof_names if n not in skip]
-        self._torque_names = torque_joints
         self._torque_indices = self.joint_map.indices(torque_joints)
         self._forces = [0.0] * len(torque_joints)
         slot = {name: k for k, name in enumerate(torque_joints)}
@@ -173,7 +172,6 @@ class SeaRobot:
         self._all_indices = self.joint_map.indices(model.dof_names)
         self._states_shared = self._all_indices == self._torque_indices
         self._fresh_states = None
-        self._q_slot = [model.v_index[name] for name in model.dof_names]
         assert [model.v_index[n] for n in model.dof_names] == list(range(len(model.dof_names)))
         springs = {s.spring for s in model.seas}
         unmanaged = set(self.unmanaged)
