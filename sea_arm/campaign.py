@@ -117,12 +117,16 @@ class World:
 
     def __init__(self, scenario: str, sets: tuple[str, ...]):
         from .runner import build_config
-        from .scenarios.social import handshake_pose
+        from .scenarios.social import handshake_pose, handshake_trajectory
         from .simulation import Simulation
 
         self.base = build_config(scenario, sets=list(sets))
         self.sim = Simulation(self.base)
         self.pose = handshake_pose(self.sim, self.base.scenario)  # the IK, once
+        # and the speed check, once: samples vary the people and the springs, not the moves
+        self.speed_fractions = handshake_trajectory(
+            self.sim, self.base.scenario, self.pose
+        ).speed_fractions
 
     def run(self, sample: Sample) -> dict:
         from .scenarios.social import _hand_person, handshake_trajectory, simulate
@@ -130,7 +134,9 @@ class World:
         config = sample_config(self.base, sample)
         self.sim.reconfigure(config)
         # the gesture holds for this person's grip: rebuilt per sample (the IK pose is reused)
-        trajectory = handshake_trajectory(self.sim, config.scenario, self.pose)
+        trajectory = handshake_trajectory(
+            self.sim, config.scenario, self.pose, self.speed_fractions
+        )
         result = simulate(self.sim, trajectory, _hand_person, "hand", "grip")
         return result.metrics
 

@@ -79,20 +79,18 @@ def palm_positions(log: dict, model: RobotModel, which: str, frame: str = "palm"
     """Palm positions [m] per sample: ``which`` = "actual" (logged joint angles) or "nominal"
     (the reference arm angles, springs undeflected)."""
     n = len(log["time_s"])
-    out = np.zeros((n, 3))
-    for k in range(n):
-        positions = {}
-        for sea in model.seas:
-            if which == "actual":
-                positions[sea.motor] = log[f"{sea.name}.motor_rad"][k]
-                positions[sea.spring] = log[f"{sea.name}.spring_rad"][k]
-            else:
-                positions[sea.motor] = log[f"{sea.name}.reference_rad"][k]
-        for name in model.rigid:
-            key = "arm_rad" if which == "actual" else "reference_rad"
-            positions[name] = log[f"{name}.{key}"][k]
-        out[k] = model.frame_position(model.q_from_dict(positions), frame)
-    return out
+    qs = np.zeros((n, model.model.nq))
+    for sea in model.seas:
+        if which == "actual":
+            qs[:, model.v_index[sea.motor]] = log[f"{sea.name}.motor_rad"]
+            qs[:, model.v_index[sea.spring]] = log[f"{sea.name}.spring_rad"]
+        else:
+            qs[:, model.v_index[sea.motor]] = log[f"{sea.name}.reference_rad"]
+    for name in model.rigid:
+        key = "arm_rad" if which == "actual" else "reference_rad"
+        if f"{name}.{key}" in log:
+            qs[:, model.v_index[name]] = log[f"{name}.{key}"]
+    return np.array([model.frame_position(q, frame) for q in qs])
 
 
 def safety_metrics(

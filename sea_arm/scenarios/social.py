@@ -175,9 +175,14 @@ def handshake_pose(sim: Simulation, p: HandshakeParams) -> dict[str, float]:
 
 
 def handshake_trajectory(
-    sim: Simulation, p: HandshakeParams, pose: dict[str, float] | None = None
+    sim: Simulation,
+    p: HandshakeParams,
+    pose: dict[str, float] | None = None,
+    speed_fractions: dict[str, float] | None = None,
 ) -> GestureTrajectory:
-    """Reach, hold for the grip (``p.contact_s``), return; ``pose``: a known IK solution."""
+    """Reach, hold for the grip (``p.contact_s``), return. ``pose``: a known IK solution;
+    ``speed_fractions``: the servo-speed check of a gesture with the same moves (only the hold
+    differs), so that it is not repeated."""
     pose = pose if pose is not None else handshake_pose(sim, p)
     trajectory = GestureTrajectory(_rest())
     trajectory.move(pose, p.reach_s, "scenario.reach_s").hold(p.pre_contact_s)
@@ -185,7 +190,9 @@ def handshake_trajectory(
     trajectory.hold(p.contact_s)
     trajectory.mark("release")
     trajectory.move(_rest(), p.return_s, "scenario.return_s").hold(p.rest_s)
-    trajectory.speed_fractions = check_speeds(trajectory, sim.robot.servos)
+    if speed_fractions is None:
+        speed_fractions = check_speeds(trajectory, sim.robot.servos)
+    trajectory.speed_fractions = speed_fractions
     return trajectory
 
 
