@@ -182,3 +182,31 @@ def test_replay_in_a_real_browser(hold_run, tmp_path):
     assert robot(early).sum() > 2000 and robot(late).sum() > 2000  # the arm and torso are drawn
     moved = np.abs(early - late).sum(axis=2) > 60
     assert moved.sum() > 1500  # the arm moved between the two instants
+
+
+def test_server_dying_during_playback_keeps_the_results(tmp_path, capsys, monkeypatch):
+    """A real loopback server, killed after the scene is sent: the CLI says what failed (exit 3)
+    and the run's files are all there."""
+    from sea_arm.viz import live
+
+    real_send = live.LiveWindow.send
+    sent = {"n": 0}
+
+    def send_then_die(self, command):
+        sent["n"] += 1
+        if sent["n"] == 40:  # mid-playback
+            self.socket.setsockopt(live.zmq.RCVTIMEO, 500)
+            self.process.kill()
+            self.process.wait()
+        return real_send(self, command)
+
+    monkeypatch.setattr(live.LiveWindow, "send", send_then_die)
+    out = tmp_path / "run"
+    status = main(
+        ["run", "wave", "--quiet", "--viz", "meshcat", "--viz-speed", "50", "--out", str(out)]
+    )
+    err = capsys.readouterr().err
+    assert status == 3
+    assert "meshcat viewer failed" in err and "stopped answering" in err and str(out) in err
+    for name in ("config.toml", "metrics.json", "log.npz", "replay.html", "report.html"):
+        assert (out / name).exists(), name
