@@ -234,6 +234,28 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def cmd_validate(args) -> int:
+    from .validation import run_validation
+
+    if args.poses < 1:
+        raise ConfigError("--poses", args.poses, "an integer >= 1")
+    if args.seed < 0:
+        raise ConfigError("--seed", args.seed, "an integer >= 0")
+    if not 500.0 <= args.rate_hz <= 20000.0:
+        raise ConfigError("--rate-hz", args.rate_hz, "within 500-20000 Hz")
+    results = run_validation(args.seed, args.poses, args.rate_hz)
+    if args.json:
+        print(json.dumps(results, indent=2))
+    else:
+        print(f"sea-arm (PyBullet, {args.rate_hz:g} Hz) vs MuJoCo (RK4, 0.1 ms), seed {args.seed}")
+        for check in results["checks"]:
+            verdict = "pass" if check["pass"] else "FAIL"
+            print(f"  {verdict}  {check['value']:10.3g} <= {check['bound']:<8.3g} "
+                  f"{check['unit']:4s} {check['name']}")  # fmt: skip
+        print("all checks pass" if results["passed"] else "some checks FAIL")
+    return 0 if results["passed"] else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sea-arm", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -317,6 +339,17 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--out")
     demo.add_argument("--quiet", action="store_true")
     demo.set_defaults(func=cmd_demo)
+
+    val = sub.add_parser(
+        "validate", help="check the simulated dynamics against MuJoCo (dev dependency)"
+    )
+    val.add_argument("--json", action="store_true", help="print the checks as JSON")
+    val.add_argument("--seed", type=int, default=0, help="seed of the random poses")
+    val.add_argument("--poses", type=int, default=20, help="random poses per check")
+    val.add_argument(
+        "--rate-hz", type=float, default=2000.0, help="PyBullet physics rate of the checks [Hz]"
+    )
+    val.set_defaults(func=cmd_validate)
 
     bench = sub.add_parser("bench", help="inner-loop benchmark on the arm at 1 kHz")
     bench.add_argument("--json", action="store_true")

@@ -97,6 +97,19 @@ class RobotModel:
             q[self.v_index[name]] = value
         return q
 
+    def set_armature(self, inertias_kg_m2: dict[str, float]) -> None:
+        """Reflected rotor inertia [kg m^2] on each named joint's own coordinate (Pinocchio's
+        ``model.armature``, used by :meth:`rnea` and :meth:`mass_matrix`); others keep theirs."""
+        armature = np.array(self.model.armature)
+        for name, value in inertias_kg_m2.items():
+            armature[self.v_index[name]] = value
+        self.model.armature = armature
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """Joint-space inertia M(q) + diag(armature) [kg m^2], full symmetric matrix."""
+        M = pin.crba(self.model, self.data, q)
+        return np.triu(M) + np.triu(M, 1).T
+
     def gravity(self, q: np.ndarray) -> np.ndarray:
         """Generalised gravity torques g(q) [N m], in ``M(q) qdd + C qd + g(q) = tau``."""
         return pin.computeGeneralizedGravity(self.model, self.data, q)

@@ -22,11 +22,13 @@ from typing import NamedTuple
 import numpy as np
 import pybullet as pb
 
+from .armature import RotorArmature
 from .config import Config
 from .controller import HybridCommand, HybridInputs, HybridParams, HybridState, hybrid_step
 from .errors import ConfigError, ModelError
 from .estimator import InteractionEstimator
 from .model import PyBulletJointMap, RobotModel
+from .presets import DYNAMIXEL
 from .sensors import SERVO_RESOLUTION_RAD, AngleSensor
 from .servo import DynamixelServo
 from .spring import SpringModel
@@ -59,6 +61,8 @@ class SeaRobot:
         rng: random generator for sensor noise (seeded by the caller).
         held_joints: servo joints clamped at their reset angle by a stiff joint constraint, as a
             test fixture would (single-joint mode); their servos and controllers are idle.
+        armature: the flywheels of an earlier ``SeaRobot`` on the same body, to reuse (a
+            reconfigured world); by default new ones are created.
     """
 
     def __init__(
@@ -69,6 +73,7 @@ class SeaRobot:
         config: Config,
         rng: np.random.Generator | None = None,
         held_joints: tuple[str, ...] = (),
+        armature: RotorArmature | None = None,
     ):
         self.client_id, self.body_id, self.model, self.config = client_id, body_id, model, config
         self.rng = rng if rng is not None else np.random.default_rng(config.seed)
@@ -138,6 +143,7 @@ class SeaRobot:
         self._driven_slots = [(k, n) for k, n in enumerate(self.servo_names) if n in self.driven]
         self._build_controllers()
         self._configure_pybullet()
+        self._configure_armature(armature)
         self.step_count = 0
         self.last_commands: dict[str, HybridCommand] = {}
         self.last_readings: dict[str, JointReading] = {}
@@ -283,6 +289,38 @@ class SeaRobot:
                 physicsClientId=cid,
             )
 
+    def _configure_armature(self, armature: RotorArmature | None) -> None:
+        """Each driven servo's reflected rotor inertia on its own joint only (armature): in
+        PyBullet by a geared flywheel, in the Pinocchio model as ``model.armature``. Held
+        joints are clamped. Where position locks are in use (a locked spring in
+        rigid mode, the clamped arm of single-joint mode), the servo's hub carries it instead:
+        PyBullet's solver cannot hold those locks next to a flywheel geared to a nearly
+        massless hub (see :meth:`RotorArmature.set_link_armature`)."""
+        model = self.model
+        inertia = {n: DYNAMIXEL[self.config.servos[n].model].armature_kg_m2 for n in self.servos}
+        # single-joint mode: every other joint is clamped, so a hub's inertia upstream is moot
+        if self.held_joints:
+            locked = list(self.servo_names)
+        else:
+            locked = [n for n in self.driven if n in self.locked_seas]
+        geared = [n for n in self.driven if n not in locked]
+        indices = self.joint_map.indices([model.servo_joints[n] for n in geared])
+        inertias = [inertia[n] for n in geared]
+        if armature is not None and armature.joint_indices == indices:
+            armature.set_inertias(inertias)
+        else:
+            previous = armature
+            armature = RotorArmature(self.client_id, self.body_id, indices, inertias)
+            if previous is not None:
+                armature._link_inertias = previous._link_inertias
+                previous.remove()
+        hubs = {self.joint_map.joint_index[model.servo_joints[n]]: n for n in locked}
+        armature.restore_links(keep=set())
+        for link, name in hubs.items():
+            armature.set_link_armature(link, inertia[name])
+        self.armature = armature
+        model.set_armature({model.servo_joints[n]: inertia[n] for n in self.servo_names})
+
     # --- state -----------------------------------------------------------------------------------
 
     def joint_positions(self) -> dict[str, float]:
@@ -352,6 +390,7 @@ class SeaRobot:
         deflection, servos at the static error that holds the load; reset every controller."""
         if self.unmanaged:
             self.measure()  # the user's joints enter the gravity model where they are now
+        self._ff_deflection = [0.0] * len(self.model.seas)  # cold start: resets are repeatable
         ff, positions = self.feedforward(arm_angles)
         gravity = self.model.gravity(self.model.q_from_dict(positions))
         cid, body = self.client_id, self.body_id
@@ -370,6 +409,7 @@ class SeaRobot:
             pb.resetJointState(
                 body, self.joint_map.joint_index[joint], motor, 0.0, physicsClientId=cid
             )
+        self.armature.sync()
         clamped = [
             name
             for name in self.model.dof_names

@@ -1,7 +1,8 @@
 """Turn revolute joints of any URDF into SEAs: ``sea-arm seaify IN.urdf --joint NAME[=PRESET]``.
 
 Each named joint ``J`` becomes ``J_motor`` (the original joint: same parent, origin, axis and
-limits) -> the hub link ``J_hub`` (the servo's reflected rotor inertia about the axis, a thin disc)
+limits) -> the hub link ``J_hub`` (servo horn and the spring's inner ring: a small disc; the servo's
+reflected rotor inertia is armature, added at run time by :mod:`sea_arm.armature`)
 -> ``J_spring`` (the TPU spring, limited at its hard stop) -> the original child. Every other
 element of the file is kept as it is. The spring and servo parameters come from a preset or a
 TOML file; they are written next to the output as ``OUT.sea.toml`` for
@@ -29,7 +30,6 @@ import numpy as np
 from .config import ServoConfig, SpringConfig, from_dict, load_toml, to_dict
 from .errors import ConfigError, ModelError
 from .presets import (
-    DYNAMIXEL,
     PAPER_KS_NM_PER_DEG,
     TPU_RETARDATION_TIME_S,
     eq1_stiffness_nm_per_deg,
@@ -91,9 +91,14 @@ def _f(value: float) -> str:
     return f"{value:.9g}"
 
 
-def hub_inertia(armature: float, axis: np.ndarray) -> np.ndarray:
-    """Thin-disc inertia with ``armature`` about the unit ``axis``: (armature/2)(I + a a^T)."""
-    return 0.5 * armature * (np.eye(3) + np.outer(axis, axis))
+HUB_RADIUS_M, HUB_LENGTH_M = 0.0125, 0.012  # the spring's 25 mm inner ring (urdf/generate.py)
+
+
+def hub_inertia(mass_kg: float, axis: np.ndarray) -> np.ndarray:
+    """Inertia of the hub, a solid disc of ``mass_kg`` about the unit ``axis`` [kg m^2]."""
+    axial = 0.5 * mass_kg * HUB_RADIUS_M**2
+    radial = mass_kg * (3.0 * HUB_RADIUS_M**2 + HUB_LENGTH_M**2) / 12.0
+    return radial * np.eye(3) + (axial - radial) * np.outer(axis, axis)
 
 
 def seaify(
@@ -184,8 +189,7 @@ def _split(robot: ET.Element, joint: ET.Element, preset: SeaPreset) -> None:
     hub = f"{name}_hub"
     joint.set("name", f"{name}_motor")
     joint.find("child").set("link", hub)
-    sheet = DYNAMIXEL[preset.servo.model]
-    inertia = hub_inertia(sheet.armature_kg_m2, axis)
+    inertia = hub_inertia(preset.hub_mass_kg, axis)
     link = ET.Element("link", {"name": hub})
     inertial = ET.SubElement(link, "inertial")
     ET.SubElement(inertial, "origin", {"xyz": "0 0 0", "rpy": "0 0 0"})

@@ -190,6 +190,7 @@ class Simulation:
             config,
             np.random.default_rng(config.seed),
             self.robot.held_joints,
+            armature=self.robot.armature,
         )
         self.loads = []
         self.time_s = 0.0

@@ -7,10 +7,13 @@ committed files differ from what this script writes. Where every number comes fr
 Naming contract read by :mod:`sea_arm.model`:
 
 - an SEA joint ``J`` is two revolute joints in series, ``J_motor`` (servo output) and
-  ``J_spring`` (torsional spring), with the hub link ``J_hub`` between them carrying the servo's
-  reflected rotor inertia about the joint axis;
-- a rigid servo joint ``J`` is one revolute joint whose child ``J_rotor`` carries the reflected
-  rotor inertia, followed by a fixed joint to the link it drives;
+  ``J_spring`` (torsional spring), with the hub link ``J_hub`` (servo horn and the spring's inner
+  ring) between them;
+- a rigid servo joint ``J`` is one revolute joint whose child ``J_rotor`` (the servo horn) is
+  followed by a fixed joint to the link it drives;
+- the servo's reflected rotor inertia is not in the URDF: a link's inertia turns with every
+  upstream joint, a reflected rotor inertia acts on its own joint only. ``SeaRobot`` adds it as
+  armature (:mod:`sea_arm.armature`), Pinocchio as ``model.armature``;
 - the servo and spring of each joint are named in ``sea_arm/presets.py`` by joint name (URDF has
   no place for them).
 """
@@ -23,13 +26,11 @@ from xml.sax.saxutils import quoteattr
 
 HERE = Path(__file__).resolve().parent
 
-# Reflected rotor inertia about the joint axis [kg m^2]. MX-64: Rhoban/bam identification (0.0120).
-# MX-28: no identified value published; 0.004 is our modelling choice inside the 0.003-0.005 range
-# (mujoco_menagerie's dynamixel_2r uses 0.005).
-ARMATURE = {"MX-28": 0.004, "MX-64": 0.012, "MX-106": 0.0266}
-# Mass of a hub (servo horn + spring inner ring) or rotor link [kg]: modelling choice.
-HUB_MASS = 0.02
-ROTOR_MASS = 0.005
+# Mass [kg] and radius [m] of a hub (servo horn + the spring's 25 mm inner ring) and of a rigid
+# joint's horn: modelling choices. Their own inertia is a disc's; the servo's reflected rotor
+# inertia is armature (sea_arm.armature), not a link inertia.
+HUB_MASS, HUB_RADIUS, HUB_LENGTH = 0.02, 0.0125, 0.012
+ROTOR_MASS, ROTOR_RADIUS, ROTOR_LENGTH = 0.005, 0.012, 0.006
 # Spring hard stop [deg]: the coils of the TPU spring touch a little past the 10 deg design
 # deflection. Modelling choice; the URDF limit mirrors SpringConfig.hard_stop_deg for Pinocchio and
 # placo. In PyBullet, SeaRobot opens it (a URDF limit there is a rigid constraint): the spring
@@ -61,13 +62,11 @@ def cylinder_inertia(mass: float, radius: float, length: float, axis: str):
     return tuple(axial if a == axis else radial for a in "xyz")
 
 
-def rotor_inertia(armature: float, axis: tuple[float, float, float]):
-    """Thin-disc inertia with ``armature`` about the (signed, unit) joint axis [kg m^2].
-
-    The two radial moments are ``armature / 2`` (a thin disc), the smallest values that satisfy
-    the triangle inequality; PyBullet zeroes a tensor that violates it.
-    """
-    return tuple(armature if abs(a) > 0.5 else armature / 2 for a in axis)
+def disc_inertia(mass: float, radius: float, length: float, axis: tuple[float, float, float]):
+    """Inertia of a solid disc about its centre, its axis along the (signed, unit) joint axis
+    [kg m^2]."""
+    which = "xyz"[max(range(3), key=lambda k: abs(axis[k]))]
+    return cylinder_inertia(mass, radius, length, which)
 
 
 class UrdfWriter:
@@ -155,7 +154,7 @@ def add_sea(urdf, name, parent, child, xyz, axis, limits_deg, servo, plain=False
         hub,
         HUB_MASS,
         (0, 0, 0),
-        rotor_inertia(ARMATURE[servo], axis),
+        disc_inertia(HUB_MASS, HUB_RADIUS, HUB_LENGTH, axis),
         visuals=[(cylinder(0.035, 0.012), (0, 0, 0), ROT_Y, "tpu")],
     )
     urdf.joint(
@@ -178,8 +177,8 @@ def add_rigid(urdf, name, parent, child, xyz, axis, limits_deg, servo, rotor_rpy
         rotor,
         ROTOR_MASS,
         (0, 0, 0),
-        rotor_inertia(ARMATURE[servo], axis),
-        visuals=[(cylinder(0.012, 0.006), (0, 0, 0), rotor_rpy, "servo")],
+        disc_inertia(ROTOR_MASS, ROTOR_RADIUS, ROTOR_LENGTH, axis),
+        visuals=[(cylinder(ROTOR_RADIUS, ROTOR_LENGTH), (0, 0, 0), rotor_rpy, "servo")],
     )
     urdf.joint(f"{name}_output", "fixed", rotor, child, (0, 0, 0))
 

@@ -32,7 +32,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.02"/>
-      <inertia ixx="0.006" ixy="0" ixz="0" iyy="0.012" iyz="0" izz="0.006"/>
+      <inertia ixx="1.02125e-06" ixy="0" ixz="0" iyy="1.5625e-06" iyz="0" izz="1.02125e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="1.5708 0 0"/>
@@ -72,7 +72,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.005"/>
-      <inertia ixx="0.012" ixy="0" ixz="0" iyy="0.006" iyz="0" izz="0.006"/>
+      <inertia ixx="3.6e-07" ixy="0" ixz="0" iyy="1.95e-07" iyz="0" izz="1.95e-07"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 1.5708 0"/>
@@ -109,7 +109,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.005"/>
-      <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.004"/>
+      <inertia ixx="1.95e-07" ixy="0" ixz="0" iyy="1.95e-07" iyz="0" izz="3.6e-07"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="0 0 0"/>
@@ -150,7 +150,7 @@
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0.02"/>
-      <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.004" iyz="0" izz="0.002"/>
+      <inertia ixx="1.02125e-06" ixy="0" ixz="0" iyy="1.5625e-06" iyz="0" izz="1.02125e-06"/>
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="1.5708 0 0"/>

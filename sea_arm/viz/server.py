@@ -10,12 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from meshcat.servers.zmqserver import (
-    DEFAULT_FILESERVER_PORT,
-    DEFAULT_ZMQ_PORT,
-    ZMQWebSocketBridge,
-    find_available_port,
-)
+from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
 
 class LoopbackBridge(ZMQWebSocketBridge):
@@ -38,34 +33,14 @@ def main(argv=None) -> int:
     parser.add_argument("--host", default="127.0.0.1")
     args = parser.parse_args(argv)
 
-    # find free ports on the host, then build the bridge on them
-    _, zmq_port = find_available_port(lambda port: _probe_zmq(args.host, port), DEFAULT_ZMQ_PORT)
-    _, web_port = find_available_port(
-        lambda port: _probe_tcp(args.host, port), DEFAULT_FILESERVER_PORT
-    )
-    bridge = LoopbackBridge(zmq_url=f"tcp://{args.host}:{zmq_port}", host=args.host, port=web_port)
+    # bind, not probe: meshcat's bridge tries each port with the real bind (a probe socket
+    # closes asynchronously, and the port it freed was often still taken a moment later)
+    bridge = LoopbackBridge(zmq_url=None, host=args.host, port=None)
     print(f"zmq_url={bridge.zmq_url}")
     print(f"web_url={bridge.web_url}")
     sys.stdout.flush()
     bridge.run()
     return 0
-
-
-def _probe_zmq(host: str, port: int):
-    import zmq
-
-    socket = zmq.Context.instance().socket(zmq.REP)
-    try:
-        socket.bind(f"tcp://{host}:{port}")
-    finally:
-        socket.close(linger=0)
-
-
-def _probe_tcp(host: str, port: int):
-    import socket
-
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
-        probe.bind((host, port))
 
 
 if __name__ == "__main__":
