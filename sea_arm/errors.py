@@ -23,3 +23,7 @@ class ConfigError(SeaArmError):
 
 class ModelError(SeaArmError):
     """A URDF does not follow the SEA naming contract or cannot be loaded."""
+
+
+class DesignError(SeaArmError):
+    """A spring geometry is invalid, or no design in the envelope meets the target."""
