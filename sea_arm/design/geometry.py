@@ -33,7 +33,13 @@ from ..errors import DesignError
 FAMILIES = ("s-curve", "spiral")
 NOZZLE_DIAMETER_M = 0.4e-3  # paper, Table 4: nothing thinner than one extrusion line
 MIN_GAP_M = 0.8e-3  # two extrusion lines between neighbouring arms: modelling choice
-CENTRELINE_SAMPLES = 161  # points along an arm for the clearance and curvature checks
+CENTRELINE_SAMPLES = 161
+# Largest shape angle per family: past it the roots meet the rims so obliquely that the root
+# corners degenerate (modelling choice).
+MAX_SWEEP_RAD = {
+    "s-curve": math.radians(90.0),
+    "spiral": math.radians(150.0),
+}  # points along an arm for the clearance and curvature checks
 
 
 @dataclass(frozen=True)
@@ -188,8 +194,10 @@ class SpringGeometry:
                 f">= {min_gap_m * 1e3:.2f} mm"
             )
 
-    def with_max_sweep(self, gap_m: float, limit_rad: float = 2.0 * math.pi) -> SpringGeometry:
-        """This geometry with the largest shape angle that keeps ``gap_m`` [m] between arms."""
+    def with_max_sweep(self, gap_m: float) -> SpringGeometry:
+        """This geometry with the largest shape angle that keeps ``gap_m`` [m] between arms
+        (at most the family's ``MAX_SWEEP_RAD``)."""
+        limit_rad = MAX_SWEEP_RAD[self.family]
         straight = dataclasses.replace(self, sweep_angle_rad=0.0)
         if straight.arm_gap_m() < gap_m:
             raise DesignError(
