@@ -1,4 +1,4 @@
-"""``sea-arm``: list and run scenarios, run the benchmark, run the demo.
+"""``sea-arm``: list and run scenarios, run the benchmark, run the demo, design a spring.
 
 Errors a user can fix (bad keys, values, files) are printed as one line, ``error: ...``, with exit
 status 2 and no traceback.
@@ -234,6 +234,115 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def _print_design(record: dict, out, as_json: bool) -> None:
+    shown = {k: v for k, v in record.items() if k != "curve"}
+    if as_json:
+        print(json.dumps(shown, indent=2))
+        return
+    g, r = record["geometry"], record["result"]
+    error = f" ({r['ks_error_percent']:+.2f} % from the target)" if "ks_error_percent" in r else ""
+    print(
+        f"{g['family']}: {g['spires']} spires, coil {g['coil_thickness_mm']:.2f} mm, thickness "
+        f"{g['thickness_mm']:.2f} mm, shape angle {g['sweep_angle_deg']:.1f} deg"
+    )
+    print(f"  Ks {r['ks_nm_per_deg']:.4f} N m/deg{error}, R2 {r['r2']:.4f}")
+    print(
+        f"  peak von Mises {r['peak_von_mises_mpa']:.2f} MPa (allowable "
+        f"{r['allowable_stress_mpa']:.2f} MPa), {r['deflection_at_max_torque_deg']:.2f} deg at "
+        f"{record['design']['max_torque_nm']:.3g} N m"
+    )
+    print(f"  mass {r['mass_kg'] * 1e3:.1f} g, inertia {r['inertia_kg_m2']:.3e} kg m^2")
+    if "sweep_s" in record["design"]:
+        d = record["design"]
+        print(f"  swept {d['swept']} designs ({d['feasible']} feasible) in {d['sweep_s']:.0f} s")
+    if out is not None:
+        print(f"results in {out}/: {', '.join(record['files'])}")
+
+
+def cmd_spring_design(args) -> int:
+    import math
+
+    from .design.material import Material
+    from .design.procedure import design
+    from .design.sweep import DesignTarget, SweepConfig
+
+    target = DesignTarget(
+        stiffness_nm_per_rad=args.target_ks_nm_per_deg * 180.0 / math.pi,
+        max_torque_nm=args.max_torque_nm,
+        outer_diameter_m=args.od_mm / 1e3,
+        inner_diameter_m=args.id_mm / 1e3,
+        thickness_m=None if args.thickness_mm is None else args.thickness_mm / 1e3,
+    )
+    config = SweepConfig(
+        families=tuple(args.family or SweepConfig().families),
+        spires=tuple(range(args.spires[0], args.spires[1] + 1)),
+        coil_thickness_m=tuple(
+            round(args.coil_mm[0] + k * args.coil_mm[2], 6) / 1e3
+            for k in range(int(round((args.coil_mm[1] - args.coil_mm[0]) / args.coil_mm[2])) + 1)
+        ),
+    )
+    material = Material(effective_modulus_factor=args.modulus_factor)
+    bar = None
+    if not args.json:
+        from tqdm import tqdm
+
+        bar = tqdm(desc="spring sweep", unit="design", file=sys.stderr, leave=False)
+
+    def progress(done: int, total: int) -> None:
+        if bar is not None:
+            bar.total = total
+            bar.n = done
+            bar.refresh()
+
+    try:
+        record = design(target, Path(args.out), material, config, progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    _print_design(record, args.out, args.json)
+    return 0
+
+
+def cmd_spring_analyse(args) -> int:
+    from .design.procedure import analyse
+
+    out = Path(args.out) if args.out else None
+    record = analyse(Path(args.geometry), out, args.max_torque_nm)
+    _print_design(record, out, args.json)
+    return 0
+
+
+def _add_spring_parser(sub) -> None:
+    spring = sub.add_parser("spring", help="design or analyse a TPU torsional spring (FEA)")
+    spring_sub = spring.add_subparsers(dest="spring_command", required=True)
+    des = spring_sub.add_parser(
+        "design", help="the paper's design sweep (Table 3) for a target stiffness"
+    )
+    des.add_argument("--target-ks-nm-per-deg", type=float, required=True)
+    des.add_argument("--max-torque-nm", type=float, required=True)
+    des.add_argument("--od-mm", type=float, default=70.0, help="outer diameter (paper: 70)")
+    des.add_argument("--id-mm", type=float, default=25.0, help="inner diameter (paper: 25)")
+    des.add_argument(
+        "--thickness-mm", type=float, help="fix the axial thickness (default: chosen, 3-20 mm)"
+    )
+    des.add_argument("--family", action="append", choices=["s-curve", "spiral"],
+                     help="arm shapes to sweep (repeatable; default both)")  # fmt: skip
+    des.add_argument("--spires", type=int, nargs=2, default=[6, 10], metavar=("MIN", "MAX"))
+    des.add_argument("--coil-mm", type=float, nargs=3, default=[2.0, 4.0, 0.4],
+                     metavar=("MIN", "MAX", "STEP"), help="coil thickness range (Table 3)")  # fmt: skip
+    des.add_argument("--modulus-factor", type=float, default=1.0,
+                     help="effective-modulus factor for infill/anisotropy")  # fmt: skip
+    des.add_argument("--out", required=True, help="folder for spring.toml, spring.stl, ...")
+    des.add_argument("--json", action="store_true", help="print the result as JSON")
+    des.set_defaults(func=cmd_spring_design)
+    ana = spring_sub.add_parser("analyse", help="FEA of one geometry ([geometry] table)")
+    ana.add_argument("geometry", help="TOML file with a [geometry] table, e.g. a spring.toml")
+    ana.add_argument("--max-torque-nm", type=float, help="load case (default: the file's, 0.64)")
+    ana.add_argument("--out", help="also write spring.toml, spring.stl and figures here")
+    ana.add_argument("--json", action="store_true")
+    ana.set_defaults(func=cmd_spring_analyse)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="sea-arm", description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -323,6 +432,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--seconds", type=float, default=2.0, help="simulated time per repeat [s]")
     bench.add_argument("--repeats", type=int, default=7)
     bench.set_defaults(func=cmd_bench)
+    _add_spring_parser(sub)
     return parser
 
 

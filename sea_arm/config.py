@@ -170,6 +170,37 @@ class ServoConfig:
         return servo_max_torque_nm(self.model, self.supply_v, self.torque_limit)
 
 
+def _design_error(key: str, value: str, err: Exception) -> ConfigError:
+    # DesignError messages read "key='value': expectation"
+    return ConfigError(key, value, str(err).split(": ", 1)[-1])
+
+
+def _design_ks(path: str) -> float:
+    from .design.files import read_design
+    from .errors import DesignError
+
+    try:
+        return float(read_design(path)["result"]["ks_nm_per_deg"])
+    except DesignError as err:
+        raise _design_error("design", path, err) from None
+
+
+def _curve_ks(path: str, range_deg: float) -> float:
+    """Least-squares slope through the origin of the curve over |deflection| <= range [N m/deg]."""
+    from .design.files import read_curve_csv
+    from .errors import DesignError
+
+    try:
+        x, y = read_curve_csv(path)
+    except DesignError as err:
+        raise _design_error("curve_csv", path, err) from None
+    pairs = [(math.degrees(a), b) for a, b in zip(x, y, strict=True)]
+    pairs = [(a, b) for a, b in pairs if abs(a) <= range_deg + 1e-9]
+    sxx = sum(a * a for a, _ in pairs)
+    _check(sxx > 0, "curve_csv", path, f"rows with deflections within +-{range_deg} deg")
+    return sum(a * b for a, b in pairs) / sxx
+
+
 @dataclass(frozen=True)
 class SpringConfig:
     ks_nm_per_deg: float = 0.066  # paper, section 4.1 (measured)
@@ -181,8 +212,21 @@ class SpringConfig:
     hard_stop_deg: float = 12.0  # coils touch: modelling choice, a little past the design range
     hard_stop_stiffness_ratio: float = 30.0  # stop stiffness / Ks: modelling choice
     tau0_nm: float = 0.2  # interaction-torque threshold of the hybrid controller
+    # A designed spring (``sea-arm spring design``): its spring.toml sets ks_nm_per_deg (and the
+    # spring model records the design's inertia). "" = off.
+    design: str = ""
+    # A torque-deflection curve replacing the linear law (CSV columns deflection_deg, torque_nm;
+    # from FEA or a measurement): ks_nm_per_deg becomes its least-squares slope over the design
+    # deflection range. "" = off.
+    curve_csv: str = ""
 
     def __post_init__(self):
+        if self.design:
+            object.__setattr__(self, "ks_nm_per_deg", _design_ks(self.design))
+        if self.curve_csv:
+            object.__setattr__(
+                self, "ks_nm_per_deg", _curve_ks(self.curve_csv, self.design_deflection_deg)
+            )
         for name in (
             "ks_nm_per_deg",
             "design_deflection_deg",

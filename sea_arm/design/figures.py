@@ -56,8 +56,8 @@ def torque_deflection_figure(record: dict, path: Path) -> None:
     curve, res, des = record["curve"], record["result"], record["design"]
     x = np.asarray(curve["deflection_deg"])
     fig, ax = plt.subplots(figsize=(6, 4.2))
-    ax.plot(x, curve["torque_nm"], "o-", ms=3,
-            label=f"FEA: Ks = {res['ks_nm_per_deg']:.4f} N m/deg, R2 = {res['r2']:.4f}")  # fmt: skip
+    label = f"FEA: Ks = {res['ks_nm_per_deg']:.4f} N m/deg, R2 = {res['r2']:.4f}"
+    ax.plot(x, curve["torque_nm"], "o-", ms=3, label=label)
     if "target_ks_nm_per_deg" in des:
         ax.plot(x, des["target_ks_nm_per_deg"] * x, ":", color="k",
                 label=f"target: {des['target_ks_nm_per_deg']:.4f} N m/deg")  # fmt: skip

@@ -33,7 +33,7 @@ from ..errors import DesignError
 FAMILIES = ("s-curve", "spiral")
 NOZZLE_DIAMETER_M = 0.4e-3  # paper, Table 4: nothing thinner than one extrusion line
 MIN_GAP_M = 0.8e-3  # two extrusion lines between neighbouring arms: modelling choice
-CENTRELINE_SAMPLES = 161
+CENTRELINE_SAMPLES = 161  # points along an arm for the clearance and curvature checks
 # Largest shape angle per family: past it the roots meet the rims so obliquely that the root
 # corners degenerate (modelling choice).
 MAX_SWEEP_RAD = {

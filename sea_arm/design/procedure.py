@@ -156,8 +156,9 @@ def design(
     rows, best = sweep(target, material, config, base, progress)
     geometry = best["_geometry"]
     result = analyse_torsion(geometry, material)
+    deflection_deg = math.degrees(config.design_deflection_rad)
     record = summarise(geometry, material, result, target.max_torque_nm,
-                       target.stiffness_nm_per_rad, math.degrees(config.design_deflection_rad))  # fmt: skip
+                       target.stiffness_nm_per_rad, deflection_deg)  # fmt: skip
     record["design"]["swept"] = len(rows)
     record["design"]["feasible"] = sum(r["status"] == "feasible" for r in rows)
     record["design"]["sweep_s"] = round(time.perf_counter() - start, 1)
