@@ -312,6 +312,28 @@ def cmd_spring_analyse(args) -> int:
     return 0
 
 
+def cmd_spring_convergence(args) -> int:
+    from .design.procedure import convergence
+
+    report = convergence(Path(args.geometry), Path(args.out), solid=args.solid)
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    print("refinement  size [mm]  triangles  Ks [N m/deg]  change [%]  peak vM at 10 deg [MPa]")
+    for row in report["convergence"]:
+        change = "" if row["change_percent"] is None else f"{row['change_percent']:+.3f}"
+        print(f"{row['refinement']:10.2f} {row['element_size_mm']:10.3f} {row['elements']:10d} "
+              f"{row['ks_nm_per_deg']:13.5f} {change:>11s} "
+              f"{row['peak_von_mises_mpa_at_10_deg']:12.3f}")  # fmt: skip
+    if "solid_comparison" in report:
+        c = report["solid_comparison"]
+        print(f"plane stress {c['ks_plane_stress_nm_per_deg']:.5f} vs solid "
+              f"{c['ks_solid_nm_per_deg']:.5f} N m/deg ({c['difference_percent']:+.2f} %, "
+              f"{c['tetrahedra']} P2 tetrahedra)")  # fmt: skip
+    print(f"results in {args.out}/: convergence.json, convergence.png")
+    return 0
+
+
 def _add_spring_parser(sub) -> None:
     spring = sub.add_parser("spring", help="design or analyse a TPU torsional spring (FEA)")
     spring_sub = spring.add_subparsers(dest="spring_command", required=True)
@@ -329,7 +351,7 @@ def _add_spring_parser(sub) -> None:
                      help="arm shapes to sweep (repeatable; default both)")  # fmt: skip
     des.add_argument("--spires", type=int, nargs=2, default=[6, 10], metavar=("MIN", "MAX"))
     des.add_argument("--coil-mm", type=float, nargs=3, default=[2.0, 4.0, 0.4],
-                     metavar=("MIN", "MAX", "STEP"), help="coil thickness range (Table 3)")  # fmt: skip
+                     metavar=("MIN", "MAX", "STEP"), help="coil thickness (Table 3)")  # fmt: skip
     des.add_argument("--modulus-factor", type=float, default=1.0,
                      help="effective-modulus factor for infill/anisotropy")  # fmt: skip
     des.add_argument("--out", required=True, help="folder for spring.toml, spring.stl, ...")
@@ -341,6 +363,12 @@ def _add_spring_parser(sub) -> None:
     ana.add_argument("--out", help="also write spring.toml, spring.stl and figures here")
     ana.add_argument("--json", action="store_true")
     ana.set_defaults(func=cmd_spring_analyse)
+    conv = spring_sub.add_parser("convergence", help="mesh-convergence study of one geometry")
+    conv.add_argument("geometry", help="TOML file with a [geometry] table, e.g. a spring.toml")
+    conv.add_argument("--out", required=True)
+    conv.add_argument("--solid", action="store_true", help="also compare with a 3D solid model")
+    conv.add_argument("--json", action="store_true")
+    conv.set_defaults(func=cmd_spring_convergence)
 
 
 def build_parser() -> argparse.ArgumentParser:

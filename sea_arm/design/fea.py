@@ -182,7 +182,7 @@ def cantilever_tip_deflection_m(
 
     load = skfem.asm(shear, tip_basis)
     u = skfem.solve(*skfem.condense(stiffness, load, D=basis.get_dofs(root).all()))
-    uy = tip_basis.interpolate(u).value[1]
+    uy = tip_basis.interpolate(u)[1]
     ds = skfem.Functional(lambda w: 1.0 + 0.0 * w.x[0]).elemental(tip_basis)
     mean = skfem.Functional(lambda w: w["uy"]).elemental(tip_basis, uy=uy)
     return float(mean.sum() / ds.sum())

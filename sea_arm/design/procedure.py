@@ -192,3 +192,30 @@ def analyse(path: Path, out: Path | None, max_torque_nm: float | None) -> dict:
     if out is not None:
         record["files"] = write_design_folder(out, geometry, material, result, record)
     return record
+
+
+def convergence(path: Path, out: Path, refinements=(0.5, 1.0, 2.0, 4.0), solid: bool = False):
+    """Mesh-convergence study (and optionally the 3D comparison) of a geometry file's spring;
+    writes ``out/convergence.json`` and ``out/convergence.png``."""
+    import json
+
+    import tomllib
+
+    from .fea import compare_3d, convergence_study, design_element_size_m
+    from .figures import convergence_figure
+
+    try:
+        data = tomllib.loads(Path(path).read_text())
+    except (OSError, tomllib.TOMLDecodeError) as err:
+        raise DesignError(f"geometry file {str(path)!r}: not readable TOML ({err})") from None
+    geometry = SpringGeometry.from_file_dict(data.get("geometry", {}))
+    material = material_from_file(data.get("material", {}))
+    rows = convergence_study(geometry, material, refinements)
+    report = {"geometry": geometry.to_file_dict(), "convergence": rows}
+    if solid:
+        size = design_element_size_m(geometry, 2.0 / 3.0)
+        report["solid_comparison"] = compare_3d(geometry, material, size)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "convergence.json").write_text(json.dumps(report, indent=2))
+    convergence_figure(rows, out / "convergence.png")
+    return report
