@@ -104,7 +104,7 @@ def test_bad_design_files_are_one_line_config_errors(tmp_path, key, content, exp
 
 
 def test_unreachable_target_is_one_line(tmp_path, capsys):
-    code = main(["spring", "design", "--target-ks-nm-per-deg", "1.0", "--max-torque-nm", "10",
+    code = main(["spring", "design", "--target-ks-nm-per-deg", "1.0", "--max-torque-nm", "1",
                  "--out", str(tmp_path / "d"), "--json", *ONE_DESIGN])  # fmt: skip
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2

@@ -123,6 +123,7 @@ def evaluate(
         / target.stiffness_nm_per_rad,
         "ks_per_mm_nm_per_deg": per_metre * 1e-3 * math.pi / 180.0,
         "peak_von_mises_mpa": stress / 1e6,
+        "von_mises_mpa_per_deg": result.peak_von_mises_pa_per_rad / 1e6 * math.pi / 180.0,
         "deflection_at_max_torque_deg": math.degrees(target.max_torque_nm / ks),
         "mass_g": result.mass_kg / REFERENCE_THICKNESS_M * thickness * 1e3,
         "status": status,
@@ -164,28 +165,36 @@ def sweep(
 
 
 def _why_none(rows, target, material, config) -> str:
+    """One line on what the envelope reaches. A geometry with Ks k per mm of thickness and peak
+    stress s per degree meets K within the stress limit when K = k t, t in the thickness range,
+    and s max(T / K, theta_d) <= allowable."""
     valid = [r for r in rows if "ks_per_mm_nm_per_deg" in r]
     goal = target.stiffness_nm_per_rad * math.pi / 180.0
     if not valid:
         return f"no valid geometry in the sweep (first: {rows[0]['status']})"
     if target.thickness_m is None:
-        lo = min(r["ks_per_mm_nm_per_deg"] for r in valid) * config.min_thickness_m * 1e3
-        hi = max(r["ks_per_mm_nm_per_deg"] for r in valid) * config.max_thickness_m * 1e3
-        span = f"thickness {config.min_thickness_m * 1e3:g}-{config.max_thickness_m * 1e3:g} mm"
+        t_lo, t_hi = config.min_thickness_m * 1e3, config.max_thickness_m * 1e3
     else:
-        lo = min(r["ks_nm_per_deg"] for r in valid)
-        hi = max(r["ks_nm_per_deg"] for r in valid)
-        span = f"thickness {target.thickness_m * 1e3:g} mm"
-    spires = f"{min(config.spires)}-{max(config.spires)} spires"
-    coils = (f"coil {min(config.coil_thickness_m) * 1e3:g}-"
-             f"{max(config.coil_thickness_m) * 1e3:g} mm")  # fmt: skip
-    if not lo <= goal <= hi:
-        return (f"target {goal:.4g} N m/deg is outside the envelope: designs reach "
-                f"{lo:.4g}-{hi:.4g} N m/deg ({spires}, {coils}, {span})")  # fmt: skip
-    stressed = [r for r in valid if r["status"] == "stress above allowable"]
-    if stressed:
-        best = min(stressed, key=lambda r: r["peak_von_mises_mpa"])
-        return (f"no design meets the stress limit: the least stressed reaches "
-                f"{best['peak_von_mises_mpa']:.2f} MPa > allowable "
-                f"{material.allowable_stress_pa / 1e6:.2f} MPa")  # fmt: skip
-    return f"no feasible design for {goal:.4g} N m/deg ({spires}, {coils}, {span})"
+        t_lo = t_hi = target.thickness_m * 1e3
+    allow = material.allowable_stress_pa / 1e6
+    design_deg = math.degrees(config.design_deflection_rad)
+    spans = []
+    for r in valid:
+        k, s = r["ks_per_mm_nm_per_deg"], r["von_mises_mpa_per_deg"]
+        if s * design_deg > allow:
+            continue
+        low, high = max(k * t_lo, target.max_torque_nm * s / allow), k * t_hi
+        if low <= high:
+            spans.append((low, high))
+    where = (f"{min(config.spires)}-{max(config.spires)} spires, coil "
+             f"{min(config.coil_thickness_m) * 1e3:g}-{max(config.coil_thickness_m) * 1e3:g} mm, "
+             f"thickness {t_lo:g}-{t_hi:g} mm, peak von Mises <= {allow:.2f} MPa at "
+             f"{target.max_torque_nm:g} N m")  # fmt: skip
+    if not spans:
+        return (
+            f"target {goal:.4g} N m/deg is outside the envelope: no design stays below the "
+            f"stress limit ({where})"
+        )
+    lo, hi = min(a for a, _ in spans), max(b for _, b in spans)
+    return (f"target {goal:.4g} N m/deg is outside the envelope: designs reach "
+            f"{lo:.4g}-{hi:.4g} N m/deg ({where})")  # fmt: skip
