@@ -153,7 +153,15 @@ def design(
     base = SpringGeometry(outer_diameter_m=target.outer_diameter_m,
                           inner_diameter_m=target.inner_diameter_m)  # fmt: skip
     start = time.perf_counter()
-    rows, best = sweep(target, material, config, base, progress)
+    try:
+        rows, best = sweep(target, material, config, base, progress)
+    except DesignError as err:
+        rows = getattr(err, "rows", None)
+        if rows is None:
+            raise
+        out.mkdir(parents=True, exist_ok=True)
+        write_sweep_csv(out / "sweep.csv", rows)
+        raise DesignError(f"{err} (every design swept: {out / 'sweep.csv'})") from None
     geometry = best["_geometry"]
     result = analyse_torsion(geometry, material)
     deflection_deg = math.degrees(config.design_deflection_rad)

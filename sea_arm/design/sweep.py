@@ -155,7 +155,9 @@ def sweep(
             progress(k + 1, len(grid))
     feasible = [r for r in rows if r["status"] == "feasible"]
     if not feasible:
-        raise DesignError(_why_none(rows, target, material, config))
+        err = DesignError(_why_none(rows, target, material, config))
+        err.rows = rows  # the caller may still write them
+        raise err
 
     def rank(r):
         return (round(abs(r["ks_error_percent"]) / (100 * KS_TIE_FRACTION)),
@@ -191,10 +193,10 @@ def _why_none(rows, target, material, config) -> str:
              f"thickness {t_lo:g}-{t_hi:g} mm, peak von Mises <= {allow:.2f} MPa at "
              f"{target.max_torque_nm:g} N m")  # fmt: skip
     if not spans:
-        return (
-            f"target {goal:.4g} N m/deg is outside the envelope: no design stays below the "
-            f"stress limit ({where})"
-        )
+        lo = min(r["ks_per_mm_nm_per_deg"] for r in valid) * t_lo
+        hi = max(r["ks_per_mm_nm_per_deg"] for r in valid) * t_hi
+        return (f"target {goal:.4g} N m/deg is outside the envelope: designs reach "
+                f"{lo:.4g}-{hi:.4g} N m/deg, none within the stress limit ({where})")  # fmt: skip
     lo, hi = min(a for a, _ in spans), max(b for _, b in spans)
     return (f"target {goal:.4g} N m/deg is outside the envelope: designs reach "
             f"{lo:.4g}-{hi:.4g} N m/deg ({where})")  # fmt: skip
