@@ -1,10 +1,12 @@
-"""Meshing with gmsh's OpenCASCADE kernel: the spring (2D face or 3D solid), and the annulus and
-rectangle of the verification cases.
+"""Meshing with gmsh's OpenCASCADE kernel: the spring (plane face or extruded solid), and the
+annulus and rectangle of the verification cases.
 
-The spring is built as a union of the hub disk, the ring annulus and one polygon per arm (spline
-sides), the central hole cut out; it is extruded by the axial thickness so that OpenCASCADE can
-put true circular fillets on the vertical edges at the arm roots, and the bottom face of the
-filleted solid is the plane-stress domain. gmsh is imported here only: the rest of sea-arm runs
+The spring's face is the union of the hub rim, the ring rim and one face per arm. An arm face is
+bounded by its two side curves (splines through offsets of the centreline) and, at each of its
+four root corners, an exact circular fillet: the fillet circle's centre lies on the side's offset
+by the fillet radius and on the rim circle grown (hub) or shrunk (ring) by it, so the arc is
+tangent to both, whatever the angle at which the arm meets the rim. The face's ends reach into the
+rims, where the union swallows them. gmsh is imported here only: the rest of sea-arm runs
 without it.
 """
 
@@ -143,13 +145,9 @@ def _arm_face(gmsh, geometry: SpringGeometry, arm: int) -> int:
         return c + geometry.coil_thickness_m / 2.0 * n
 
     curves = []
-    ends = {}
-    for sign in (-1.0, 1.0):
-        hub = _root(geometry, sign, at_ring=False)
-        ring = _root(geometry, sign, at_ring=True)
-        ends[sign] = (hub, ring)
+    ends = {sign: (_root(geometry, sign, False), _root(geometry, sign, True)) for sign in (-1, 1)}
     # counter-clockwise: out along the -normal side, back along the +normal side
-    (h_a, r_a), (h_b, r_b) = ends[-1.0], ends[1.0]
+    (h_a, r_a), (h_b, r_b) = ends[-1], ends[1]
     pts = {}
     pts["wha"], pts["pha"] = point(h_a[0]), point(h_a[2])
     pts["pra"], pts["wra"] = point(r_a[2]), point(r_a[0])
@@ -197,7 +195,10 @@ def _spring_face(gmsh, geometry: SpringGeometry) -> list[tuple[int, int]]:
     face, _ = occ.fuse(hub_rim + ring, arms)
     occ.synchronize()
     if len(face) != 1:
-        raise DesignError(f"geometry: the spring is {len(face)} separate pieces, expected one")
+        raise DesignError(
+            f"geometry: the arms and rims do not join into one face ({len(face)} pieces); the "
+            f"{geometry.fillet_radius_m * 1e3:.2f} mm root fillets may not fit: try smaller ones"
+        )
     return face
 
 
