@@ -14,6 +14,7 @@ from sea_arm.design.mesh import mesh_annulus
 CLOSED_FORM_TOL = 0.02  # relative: the 2 %
 CONVERGED_TOL_PERCENT = 1.0  # Ks change between the last two refinements [%]
 MASS_TOL = 0.005  # relative: polygonal circles lose a little area
+STRESS_TOL = 0.05  # relative: peak of a P2 stress field at quadrature points vs the edge value
 
 
 def test_annulus_in_plane_torsion_matches_closed_form():
@@ -30,7 +31,7 @@ def test_annulus_in_plane_torsion_matches_closed_form():
     assert result.inertia_kg_m2 == pytest.approx(inertia, rel=2 * MASS_TOL)
     # shear stress of plane torsion, tau = T / (2 pi r^2 t), peaks at the inner edge
     tau_max = ks_exact / (2 * math.pi * a**2 * t)
-    assert result.peak_von_mises_pa_per_rad == pytest.approx(math.sqrt(3) * tau_max, rel=0.05)
+    assert result.peak_von_mises_pa_per_rad == pytest.approx(math.sqrt(3) * tau_max, rel=STRESS_TOL)
 
 
 @pytest.mark.parametrize("modulus_factor", [1.0, 0.7])
