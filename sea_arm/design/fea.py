@@ -9,11 +9,12 @@ clamped, the ring's outer edge (the output) turned rigidly by a small angle thet
     u = \\theta\\,(-y,\\ x) \\ \\text{on} \\ r = r_o, \\qquad
     K_s = \\frac{u^T K u}{\\theta^2}
 
-(the work of the reaction torque equals the strain energy times two). Plane stress is the in-plane
-state of a flat plate loaded in its plane; the spring's arms bend in the plane, which the
-Saint-Venant solution of a prismatic bar in pure bending reproduces with no through-thickness stress
-whatever the bar's width, so the axial thickness only scales the result. ``compare_3d`` checks this
-on a solid model (README "Designing the spring"). Stresses are linear in theta: one solve gives the
+(the work of the reaction torque equals twice the strain energy). Plane stress is exact for the
+arms' in-plane bending (the Saint-Venant solution of a prismatic bar in pure bending has no
+through-thickness stress, whatever the bar's width), so the axial thickness only scales the
+result; at the roots and rims a thick print constrains the Poisson contraction, and ``compare_3d``
+measured the solid model 5.7 % stiffer for a 7 mm print of 3 mm coils (README "Designing the
+spring"). Stresses are linear in theta: one solve gives the
 stiffness and the von Mises field per radian of deflection.
 """
 
