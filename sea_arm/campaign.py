@@ -36,6 +36,12 @@ VARIATIONS = {
     "ks_scale": (0.8, 1.25),  # x every spring's stiffness (printing tolerance and TPU batch)
     "damping_scale": (0.5, 2.0),  # x every spring's damping (the paper gives no value)
     "controller_mode": list(CONTROLLER_MODES),
+    # the hardware differs from what the estimator and controller believe (plant.*)
+    "plant_ks_scale": (0.8, 1.25),  # a printed spring 20 % soft to 25 % stiff
+    "plant_damping_scale": (0.5, 2.0),
+    "plant_servo_torque_scale": (0.85, 1.1),  # unit spread and supply sag of the torque cap
+    "plant_mass_scale": (0.9, 1.1),  # printed parts' mass tolerance
+    "plant_payload_kg": (0.0, 0.2),  # a light object in the hand
 }
 ROW_METRICS = (
     "peak_contact_force_n",
@@ -69,7 +75,12 @@ class Sample:
         return {**self.person.draws, "tug_force_n": list(self.person.tug_force_n), **self.variation}
 
 
-def draw_samples(count: int, seed: int, vary: Iterable[str] = ()) -> list[Sample]:
+def draw_samples(
+    count: int,
+    seed: int,
+    vary: Iterable[str] = (),
+    ranges: dict[str, tuple[float, float]] | None = None,
+) -> list[Sample]:
     vary = list(vary)
     for name in vary:
         if name not in VARIATIONS:
@@ -77,7 +88,9 @@ def draw_samples(count: int, seed: int, vary: Iterable[str] = ()) -> list[Sample
     samples = []
     for k in range(count):
         rng = np.random.default_rng([seed, k])
-        draws = {key: float(rng.uniform(low, high)) for key, (low, high) in RANGES.items()}
+        draws = {
+            key: float(rng.uniform(low, high)) for key, (low, high) in (ranges or RANGES).items()
+        }
         variation = {}
         for name in vary:  # drawn after the person: adding a variation keeps the people
             spec = VARIATIONS[name]
@@ -92,7 +105,7 @@ def draw_samples(count: int, seed: int, vary: Iterable[str] = ()) -> list[Sample
 
 def sample_config(base: Config, sample: Sample) -> Config:
     """``base`` with the sample's person and variations."""
-    layer: dict = {"scenario": sample.person.scenario_overrides()}
+    layer: dict = {"scenario": sample.person.scenario_overrides(base.population.tug_kind)}
     v = sample.variation
     if "controller_mode" in v:
         layer["controller"] = {"mode": v["controller_mode"]}
@@ -109,6 +122,9 @@ def sample_config(base: Config, sample: Sample) -> Config:
             springs[name] = table
     if springs:
         layer["springs"] = springs
+    plant = {name[len("plant_") :]: value for name, value in v.items() if name.startswith("plant_")}
+    if plant:
+        layer["plant"] = plant
     return merge(base, layer)
 
 
@@ -225,8 +241,8 @@ def run_campaign(
     sets = tuple(sets)
     from .runner import build_config
 
-    build_config(scenario, sets=list(sets))  # validate before any work
-    all_samples = draw_samples(samples, seed, vary)
+    base = build_config(scenario, sets=list(sets))  # validate before any work
+    all_samples = draw_samples(samples, seed, vary, base.population.ranges())
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     manifest = {

@@ -465,7 +465,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--vary",
         action="append",
         metavar="NAME",
-        help="also vary: tau0_scale, ks_scale, damping_scale, controller_mode",
+        help="also vary: tau0_scale, ks_scale, damping_scale, controller_mode, and the hardware "
+        "against the belief: plant_ks_scale, plant_damping_scale, plant_servo_torque_scale, "
+        "plant_mass_scale, plant_payload_kg",
     )
     camp.add_argument("--set", action="append", metavar="KEY=VALUE")
     camp.add_argument("--out", required=True)

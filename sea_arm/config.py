@@ -104,6 +104,10 @@ class ControllerConfig:
     recovery_time_constant_s: float = 0.5  # offset decays exp(-t/T) once |tau| <= tau0
     hysteresis_nm: float = 0.0  # leave compensation only below tau0 - hysteresis (0: off)
     min_dwell_s: float = 0.0  # minimum time in a mode before switching again (0: off)
+    # deflection guard (not in the paper): also yield when a spring passes this fraction of its
+    # design deflection, whatever the estimate (0: off); see sea_arm/controller.py. Below 1 it
+    # fires on the shoulder's own gravity and dynamics near horizontal (9.8 deg in the sine)
+    deflection_guard_fraction: float = 1.0
     gravity_feedforward: bool = True  # pre-deflect springs and servos by the Pinocchio gravity load
     velocity_feedforward: bool = True  # lead the goal by the servo's P-loop time constant
 
@@ -128,6 +132,12 @@ class ControllerConfig:
         for name in ("compensation_gain_rad_per_s_per_nm", "recovery_time_constant_s"):
             value = getattr(self, name)
             _check(value > 0, name, value, "must be > 0")
+        _check(
+            0 <= self.deflection_guard_fraction <= 1,
+            "deflection_guard_fraction",
+            self.deflection_guard_fraction,
+            "in [0, 1] (0: off)",
+        )
         _check(
             0 < self.max_speed_fraction <= 1,
             "max_speed_fraction",
@@ -265,6 +275,96 @@ class ProbeConfig:
         )
 
 
+PLANT_SCALE_RANGE = (0.2, 5.0)  # a part 5x off its datasheet is a different part
+PAYLOAD_RANGE_KG = (0.0, 2.0)  # a social robot's hand carries an object of a few hundred grams
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """The simulated hardware as it really is, vs the nominal values the estimator and the
+    controller believe (every other table). Factors on the simulated hardware only."""
+
+    ks_scale: float = 1.0  # x every spring's stiffness and hard stop (printing, TPU batch)
+    damping_scale: float = 1.0  # x every spring's damping
+    servo_torque_scale: float = 1.0  # x every servo's torque cap (unit spread, supply sag)
+    mass_scale: float = 1.0  # x every link's mass and inertia
+    payload_kg: float = 0.0  # a point mass in the hand (arm: palm; bench: arm tip)
+
+    def __post_init__(self):
+        low, high = PLANT_SCALE_RANGE
+        for name in ("ks_scale", "damping_scale", "servo_torque_scale", "mass_scale"):
+            value = getattr(self, name)
+            _check(low <= value <= high, name, value, f"within {low}-{high}")
+        _check(
+            PAYLOAD_RANGE_KG[0] <= self.payload_kg <= PAYLOAD_RANGE_KG[1],
+            "payload_kg",
+            self.payload_kg,
+            f"within {PAYLOAD_RANGE_KG[0]}-{PAYLOAD_RANGE_KG[1]} kg",
+        )
+
+
+# The safety population's uniform ranges (sources in sea_arm/population.py), each [low, high];
+# campaigns and the pytest safety population draw from them. Physical bounds refused outside.
+POPULATION_DEFAULTS = {
+    "grip_stiffness_n_per_m": ((200.0, 1000.0), (100.0, 3000.0)),
+    "grip_damping_n_s_per_m": ((5.0, 30.0), (1.0, 80.0)),
+    "shake_frequency_hz": ((2.0, 5.0), (0.5, 8.0)),
+    "shake_amplitude_m": ((0.01, 0.025), (0.0, 0.10)),
+    "contact_s": ((1.5, 2.4), (0.8, 5.0)),
+    "tug_magnitude_n": ((0.0, 6.0), (0.0, 100.0)),
+    "tug_azimuth_deg": ((-30.0, 30.0), (-180.0, 180.0)),
+    "tug_elevation_deg": ((-45.0, 30.0), (-90.0, 90.0)),
+    "tug_start_s": ((0.2, 0.7), (0.0, 2.0)),
+    "tug_hold_s": ((0.2, 0.5), (0.05, 2.0)),
+}
+
+
+@dataclass(frozen=True)
+class PopulationConfig:
+    grip_stiffness_n_per_m: tuple[float, float] = POPULATION_DEFAULTS["grip_stiffness_n_per_m"][0]
+    grip_damping_n_s_per_m: tuple[float, float] = POPULATION_DEFAULTS["grip_damping_n_s_per_m"][0]
+    shake_frequency_hz: tuple[float, float] = POPULATION_DEFAULTS["shake_frequency_hz"][0]
+    shake_amplitude_m: tuple[float, float] = POPULATION_DEFAULTS["shake_amplitude_m"][0]
+    contact_s: tuple[float, float] = POPULATION_DEFAULTS["contact_s"][0]
+    tug_magnitude_n: tuple[float, float] = POPULATION_DEFAULTS["tug_magnitude_n"][0]
+    tug_azimuth_deg: tuple[float, float] = POPULATION_DEFAULTS["tug_azimuth_deg"][0]
+    tug_elevation_deg: tuple[float, float] = POPULATION_DEFAULTS["tug_elevation_deg"][0]
+    tug_start_s: tuple[float, float] = POPULATION_DEFAULTS["tug_start_s"][0]
+    tug_hold_s: tuple[float, float] = POPULATION_DEFAULTS["tug_hold_s"][0]
+    # a person's tug: "hand" (through the hand's impedance, so yielding lowers it) or "force"
+    # (a force source whatever the arm does: the worst case)
+    tug_kind: str = "hand"
+
+    def __post_init__(self):
+        _check(self.tug_kind in ("force", "hand"), "tug_kind", self.tug_kind, "force or hand")
+        for name, (_, (lowest, highest)) in POPULATION_DEFAULTS.items():
+            low, high = getattr(self, name)
+            _check(
+                lowest <= low <= high <= highest,
+                name,
+                [low, high],
+                f"[low, high] with {lowest} <= low <= high <= {highest}",
+            )
+
+    def ranges(self) -> dict[str, tuple[float, float]]:
+        return {name: tuple(getattr(self, name)) for name in POPULATION_DEFAULTS}
+
+
+@dataclass(frozen=True)
+class LogConfig:
+    # Rate of log.npz [Hz]: 100 = the controller rate. Metrics never depend on it: safety peaks
+    # are taken every physics step, the rest from the controller-period rows.
+    rate_hz: float = 100.0
+
+    def __post_init__(self):
+        _check(
+            self.rate_hz > 0 and math.isfinite(self.rate_hz),
+            "rate_hz",
+            self.rate_hz,
+            "a finite number > 0",
+        )
+
+
 @dataclass(frozen=True)
 class ArmConfig:
     # Single-joint mode of the bench scenarios: run the paper's 1-DOF experiment on this SEA joint
@@ -286,6 +386,9 @@ class Config:
     springs: dict[str, SpringConfig] = field(default_factory=dict)
     probe: ProbeConfig = field(default_factory=ProbeConfig)
     arm: ArmConfig = field(default_factory=ArmConfig)
+    log: LogConfig = field(default_factory=LogConfig)
+    plant: PlantConfig = field(default_factory=PlantConfig)
+    population: PopulationConfig = field(default_factory=PopulationConfig)
     scenario: Any = None
 
     def __post_init__(self):
@@ -312,6 +415,18 @@ class Config:
             "controller.rate_hz",
             self.controller.rate_hz,
             f"the physics rate ({self.physics.rate_hz:g} Hz) divided by a whole number",
+        )
+        per_log = self.physics.rate_hz / self.log.rate_hz
+        per_control = self.log.rate_hz / self.controller.rate_hz
+        _check(
+            per_log >= 1
+            and abs(per_log - round(per_log)) < 1e-9
+            and per_control >= 1
+            and abs(per_control - round(per_control)) < 1e-9,
+            "log.rate_hz",
+            self.log.rate_hz,
+            f"the physics rate ({self.physics.rate_hz:g} Hz) divided by a whole number, and a "
+            f"whole multiple of the controller rate ({self.controller.rate_hz:g} Hz)",
         )
         if self.robot == CUSTOM_ROBOT:  # attached to a user's URDF: SeaRobot checks the names
             return

@@ -15,6 +15,11 @@ state)``, testable without PyBullet. One instance per servo joint; on an SEA joi
 - **recovery**: once back in range the offset decays as :math:`e^{-t/T_r}`, bounded by the same
   speed: the modified reference converges gradually to the original.
 - the modified reference is kept inside the joint's limits (the bench's upper limit is 210 deg).
+- **deflection guard** (ours, not the paper's): the threshold bounds the *estimate* of the
+  person's torque, not the spring's total deflection (gravity + person + dynamics). Whenever the
+  measured deflection passes ``guard_deflection_rad`` (the design deflection by default)
+  the controller compensates too, driven by the spring torque beyond the guard, so the spring
+  stays inside its design range.
 
 Modes: ``sea-hybrid`` (all of the above), ``sea-pid`` (the same PID, never switching) and
 ``rigid`` (spring locked, PID on the servo-measured angle, no switching).
@@ -51,6 +56,9 @@ class HybridParams:
     recovery_time_constant_s: float = 0.5
     hysteresis_nm: float = 0.0
     min_dwell_s: float = 0.0
+    # deflection guard (not in the paper): yield whenever the measured spring deflection exceeds
+    # this, whatever the estimate says [rad]; inf: off
+    guard_deflection_rad: float = math.inf
 
     def __post_init__(self):
         if not (self.tau0_nm > 0.0 and math.isfinite(self.tau0_nm)):
@@ -77,6 +85,7 @@ class HybridInputs(NamedTuple):
     arm_angle_rad: float  # measured motor + spring angle (servo angle on a rigid joint)
     tau_interaction_nm: float  # estimate; 0 on a rigid joint
     feedforward_rad: float = 0.0  # goal minus arm reference that holds the reference unloaded
+    spring_deflection_rad: float = 0.0  # measured spring deflection (0 on a rigid joint)
 
 
 class HybridCommand(NamedTuple):
@@ -95,16 +104,18 @@ def hybrid_step(
     p: HybridParams, s: HybridState, u: HybridInputs, dt: float
 ) -> tuple[HybridCommand, HybridState]:
     """One controller period of length ``dt`` [s]."""
-    if not math.isfinite(u[0] + u[1] + u[2] + u[3] + u[4]):  # NaN and inf propagate in a sum
+    if not math.isfinite(u[0] + u[1] + u[2] + u[3] + u[4] + u[5]):  # NaN, inf propagate
         for name, value in zip(HybridInputs._fields, u, strict=True):
             if not math.isfinite(value):
                 raise ControlInputError(f"{name}={value!r}: controller inputs must be finite")
     tau = u.tau_interaction_nm
     compensating = s.compensating
+    deflection = u.spring_deflection_rad
+    guarding = p.mode == "sea-hybrid" and abs(deflection) > p.guard_deflection_rad
     if p.mode == "sea-hybrid" and s.time_in_mode_s >= p.min_dwell_s:
-        if not compensating and abs(tau) > p.tau0_nm:
+        if not compensating and (abs(tau) > p.tau0_nm or guarding):
             compensating = True
-        elif compensating and abs(tau) <= p.tau0_nm - p.hysteresis_nm:
+        elif compensating and abs(tau) <= p.tau0_nm - p.hysteresis_nm and not guarding:
             compensating = False
     elif p.mode != "sea-hybrid":
         compensating = False
@@ -112,7 +123,10 @@ def hybrid_step(
 
     offset = s.offset_rad
     if compensating:
-        excess = tau - math.copysign(p.tau0_nm, tau)
+        excess = tau - math.copysign(p.tau0_nm, tau) if abs(tau) > p.tau0_nm else 0.0
+        if guarding:  # the spring torque beyond the guard, in the direction of the deflection
+            beyond = deflection - math.copysign(p.guard_deflection_rad, deflection)
+            excess += p.spring_stiffness_nm_per_rad * beyond
         offset += _clip(p.compensation_gain * excess, -p.max_rate_rad_s, p.max_rate_rad_s) * dt
     elif offset != 0.0:
         step = offset * (1.0 - math.exp(-dt / p.recovery_time_constant_s))

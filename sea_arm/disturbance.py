@@ -73,20 +73,69 @@ def pushes_from_lists(
     return pushes
 
 
+PUSH_KINDS = ("force", "hand")
+
+
 @dataclass
 class TipPush(ExternalLoad):
-    """Pushes at ``link``'s origin, perpendicular to the lever from ``joint``'s axis."""
+    """Pushes at ``link``'s origin, perpendicular to the lever from ``joint``'s axis.
+
+    ``kind="force"``: each push is a force source of its profile, whatever the arm does (it
+    cannot be yielded away from). ``kind="hand"``: a person's hand touches the tip where it is when
+    the push starts and moves along the arc by ``profile / stiffness``, pushing through its
+    impedance, :math:`F = k(s_{hand} - s) - d \\dot s` (``s`` the tip's arc position), and only
+    pushing (a hand does not pull): on an arm that does not give it reaches the profile, on one
+    that yields it falls.
+    """
 
     link: str
     joint: str
     pushes: list[Push]
+    kind: str = "force"
+    stiffness_n_per_m: float = 400.0  # the hand's endpoint stiffness (REFERENCE: 200-1000 N/m)
+    damping_n_s_per_m: float = 15.0  # and damping (5-30 N s/m)
+    arm_joint: str = ""  # the SEA whose arm angle the hand follows ("kind=hand")
+    last_force_n: float = 0.0  # the force applied in the last step [N], signed
+    peak_force_n: float = 0.0  # its largest magnitude over every step [N]
+
+    def __post_init__(self):
+        if self.kind not in PUSH_KINDS:
+            raise ConfigError("scenario.push_kind", self.kind, "force or hand")
+        self._contact: dict[int, float] = {}  # push index -> arm angle at its start [rad]
 
     def force_now(self, time_s: float) -> float:
+        """The push profile at ``time_s`` [N] (the force source, or the hand's rigid-arm force)."""
         return sum(p.magnitude(time_s) for p in self.pushes)
 
+    def _hand_force(self, sim: Simulation, time_s: float, lever_m: float) -> float:
+        robot = sim.robot
+        sea = next(s for s in robot.model.seas if s.name == self.arm_joint)
+        indices = robot.joint_map.indices([sea.motor, sea.spring])
+        states = pb.getJointStates(sim.body_id, indices, physicsClientId=sim.client_id)
+        angle = states[0][0] + states[1][0]
+        rate = states[0][1] + states[1][1]
+        total = 0.0
+        for k, push in enumerate(self.pushes):
+            if not push.start_s < time_s < push.end_s:
+                self._contact.pop(k, None)
+                continue
+            start = self._contact.setdefault(k, angle)
+            hand = push.magnitude(time_s) / self.stiffness_n_per_m
+            force = self.stiffness_n_per_m * (hand - lever_m * (angle - start))
+            force -= self.damping_n_s_per_m * lever_m * rate
+            total += max(force, 0.0) if push.force_n > 0 else min(force, 0.0)
+        return total
+
     def apply(self, sim: Simulation, time_s: float) -> None:
-        magnitude = self.force_now(time_s)
-        if magnitude == 0.0:
+        if self.kind == "force":
+            magnitude = self.force_now(time_s)
+            self.last_force_n = magnitude
+            self.peak_force_n = max(self.peak_force_n, abs(magnitude))
+            if magnitude == 0.0:
+                return
+        elif not any(p.start_s < time_s < p.end_s for p in self.pushes):
+            self._contact.clear()
+            self.last_force_n = 0.0
             return
         cid, body = sim.client_id, sim.body_id
         _, origin, axis = joint_axis_in_world(sim, self.joint)
@@ -95,5 +144,12 @@ class TipPush(ExternalLoad):
         lever = tuple(t - o for t, o in zip(tip, origin, strict=True))
         tangent = _cross(axis, lever)
         norm = math.sqrt(sum(v * v for v in tangent))
+        if self.kind == "hand":
+            magnitude = self._hand_force(sim, time_s, norm)
+            self.last_force_n = magnitude
+            self.peak_force_n = max(self.peak_force_n, abs(magnitude))
         force = tuple(magnitude * v / norm for v in tangent)
         pb.applyExternalForce(body, link, force, tip, pb.WORLD_FRAME, physicsClientId=cid)
+
+    def record(self, recorder) -> None:
+        recorder.add("push_applied_force_n", self.last_force_n)

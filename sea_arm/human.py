@@ -85,6 +85,7 @@ class HandCoupling(ExternalLoad):
     last_weight: float = 0.0
     last_point: Vector = ZERO  # where the force acts on the robot [m]
     last_hand: Vector = ZERO  # the person's hand [m]
+    peak_force_n: float = 0.0  # the largest force on the robot over every physics step [N]
 
     def force(self, time_s: float, point: Vector, velocity: Vector) -> Vector:
         """The force on the robot [N] with its point at ``point`` moving at ``velocity``."""
@@ -113,6 +114,9 @@ class HandCoupling(ExternalLoad):
         point, velocity = point_state(sim, self.link, self.offset_m)
         force = self.force(time_s, point, velocity)
         self.last_force = force
+        magnitude = math.sqrt(force[0] * force[0] + force[1] * force[1] + force[2] * force[2])
+        if magnitude > self.peak_force_n:
+            self.peak_force_n = magnitude
         if force != ZERO:
             index = sim.robot.joint_map.link_index[self.link]
             pb.applyExternalForce(
@@ -169,6 +173,28 @@ def pull_profile(start_s: float, rise_s: float, hold_s: float, release_s: float,
     return tug
 
 
+HAND_TUG_RATE_STEP_S = 1e-4  # central difference of the tug profile's rate [s]
+
+
+def hand_tug(motion, tug_n, stiffness_n_per_m: float):
+    """The person's hand motion with a tug made by the hand: the hand moves by
+    ``tug_n(t) / stiffness`` on top of ``motion``, so the pull reaches ``tug_n`` on an arm that
+    does not give, and less on one that yields."""
+    h = HAND_TUG_RATE_STEP_S
+
+    def moving(time_s: float) -> tuple[Vector, Vector]:
+        offset, rate = motion(time_s)
+        pull = tug_n(time_s)
+        ahead, behind = tug_n(time_s + h), tug_n(time_s - h)
+        k = stiffness_n_per_m
+        return (
+            tuple(o + f / k for o, f in zip(offset, pull, strict=True)),
+            tuple(r + (a - b) / (2.0 * h * k) for r, a, b in zip(rate, ahead, behind, strict=True)),
+        )
+
+    return moving
+
+
 @dataclass
 class BumpBody(ExternalLoad):
     """A capsule (a person's forearm) with mass ``mass_kg`` launched at ``velocity_m_s`` from
@@ -187,6 +213,7 @@ class BumpBody(ExternalLoad):
     launched: bool = False
     last_force_n: float = 0.0
     window_peak_n: float = 0.0
+    peak_force_n: float = 0.0  # the largest contact force over every physics step [N]
     position: Vector = (5.0, 5.0, 5.0)
     peak_force: Vector = ZERO
     peak_point: Vector = ZERO
@@ -248,6 +275,7 @@ class BumpBody(ExternalLoad):
         )
         contacts = pb.getContactPoints(bodyA=self.body_id, bodyB=sim.body_id, physicsClientId=cid)
         self.last_force_n = sum(c[9] for c in contacts)
+        self.peak_force_n = max(self.peak_force_n, self.last_force_n)
         self.position = position
         if self.last_force_n > self.window_peak_n:
             self.window_peak_n = self.last_force_n

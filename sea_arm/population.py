@@ -15,19 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-# (low, high) of each uniform draw, with units in the names
-RANGES = {
-    "grip_stiffness_n_per_m": (200.0, 1000.0),
-    "grip_damping_n_s_per_m": (5.0, 30.0),
-    "shake_frequency_hz": (2.0, 5.0),
-    "shake_amplitude_m": (0.01, 0.025),
-    "contact_s": (1.5, 2.4),
-    "tug_magnitude_n": (0.0, 6.0),
-    "tug_azimuth_deg": (-30.0, 30.0),
-    "tug_elevation_deg": (-45.0, 30.0),
-    "tug_start_s": (0.2, 0.7),
-    "tug_hold_s": (0.2, 0.5),
-}
+from .config import PopulationConfig
+
+# (low, high) of each uniform draw, with units in the names; configurable as population.NAME
+RANGES = PopulationConfig().ranges()
 TUG_RISE_S = TUG_RELEASE_S = 0.2
 SHAKE_DELAY_S = 0.25
 MAIN_SHAKE_S = 1.3  # Cabibihan et al. 2022
@@ -45,8 +36,8 @@ class Person:
         m = d["tug_magnitude_n"]
         return (m * math.cos(el) * math.cos(az), m * math.cos(el) * math.sin(az), m * math.sin(el))
 
-    def scenario_overrides(self) -> dict:
-        """The handshake's ``scenario`` table for this person."""
+    def scenario_overrides(self, tug_kind: str = "hand") -> dict:
+        """The handshake's ``scenario`` table for this person (``population.tug_kind``)."""
         d = self.draws
         contact = d["contact_s"]
         return {
@@ -65,15 +56,20 @@ class Person:
             "tug_rise_s": TUG_RISE_S,
             "tug_hold_s": d["tug_hold_s"],
             "tug_release_s": TUG_RELEASE_S,
+            "tug_kind": tug_kind,
         }
 
 
-def draw_people(count: int, seed: int) -> list[Person]:
-    """``count`` people from one seed; person k is the same whatever ``count`` is."""
+def draw_people(
+    count: int, seed: int, ranges: dict[str, tuple[float, float]] | None = None
+) -> list[Person]:
+    """``count`` people from one seed; person k is the same whatever ``count`` is.
+    ``ranges``: ``population.*`` of a configuration (default: :data:`RANGES`)."""
+    ranges = ranges if ranges is not None else RANGES
     people = []
     for k in range(count):
         rng = np.random.default_rng([seed, k])
-        draws = {key: float(rng.uniform(low, high)) for key, (low, high) in RANGES.items()}
+        draws = {key: float(rng.uniform(low, high)) for key, (low, high) in ranges.items()}
         people.append(Person(k, draws))
     return people
 
@@ -89,7 +85,8 @@ def handshake_config(mode: str, person: Person, base=None):
     from .runner import build_config
 
     base = base if base is not None else build_config("handshake")
-    return merge(base, {"controller": {"mode": mode}, "scenario": person.scenario_overrides()})
+    overrides = person.scenario_overrides(base.population.tug_kind)
+    return merge(base, {"controller": {"mode": mode}, "scenario": overrides})
 
 
 def verdict(metrics: dict) -> list[str]:

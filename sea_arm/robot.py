@@ -16,6 +16,7 @@ Every call names its client; two robots in one client, or in two clients, do not
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import NamedTuple
 
@@ -31,14 +32,34 @@ from .model import PyBulletJointMap, RobotModel
 from .presets import DYNAMIXEL
 from .sensors import SERVO_RESOLUTION_RAD, AngleSensor
 from .servo import DynamixelServo
-from .spring import SpringModel
+from .spring import SpringModel, TabulatedSpringModel
 
 SPRING_LIMIT_OPEN_RAD = math.pi / 2  # the springs' PyBullet limits, far past any hard stop
+SATURATION_FRACTION = 0.999  # a servo torque this close to its Torque Limit cap is saturated
 LOCK_FORCE_NM = 1.0e3  # maximum torque of the constraint that locks a spring in rigid mode [N m]
 EQUILIBRIUM_ITERATIONS = 30  # fixed-point iterations for the springs' gravity deflection, cold
 # Per controller period, warm-started from the last period: each iteration shrinks the error by
 # about max |dg/dtheta_s| / Ks (< 0.15 on the arm), and the reference moves little in 10 ms.
 FEEDFORWARD_ITERATIONS = 1
+
+
+def _scaled_spring(spring: SpringModel, plant) -> SpringModel:
+    """The spring as the plant has it: stiffness (and its stop) and damping scaled."""
+    if plant.ks_scale == 1.0 and plant.damping_scale == 1.0:
+        return spring
+    scaled = {}
+    if isinstance(spring, TabulatedSpringModel):
+        scaled = {
+            "torque_table_nm": tuple(v * plant.ks_scale for v in spring.torque_table_nm),
+            "slopes": tuple(v * plant.ks_scale for v in spring.slopes),
+        }
+    return dataclasses.replace(
+        spring,
+        **scaled,
+        stiffness_nm_per_rad=spring.stiffness_nm_per_rad * plant.ks_scale,
+        stop_stiffness_nm_per_rad=spring.stop_stiffness_nm_per_rad * plant.ks_scale,
+        damping_nm_s_per_rad=spring.damping_nm_s_per_rad * plant.damping_scale,
+    )
 
 
 class JointReading(NamedTuple):
@@ -116,7 +137,11 @@ class SeaRobot:
                         f"a joint of {model.urdf_path.name}: {', '.join(model.servo_joints)}",
                     )
 
+        # belief: what the estimator and controllers use; plant: what the simulated hardware does
         self.springs = {s.name: SpringModel.from_config(config.springs[s.name]) for s in model.seas}
+        self.plant_springs = {
+            name: _scaled_spring(spring, config.plant) for name, spring in self.springs.items()
+        }
         quantised = config.sensors.servo_quantisation and not config.sensors.ideal
         self.servos: dict[str, DynamixelServo] = {}
         for name in self.servo_names:
@@ -125,6 +150,9 @@ class SeaRobot:
             self.servos[name] = DynamixelServo(
                 config.servos[name], lower, upper, quantised, self.dt_physics
             )
+            # the plant's torque cap (the servo model is the hardware; the controller reads only
+            # its gains and speeds)
+            self.servos[name].max_torque_nm *= config.plant.servo_torque_scale
 
         ideal = config.sensors.ideal
         noise = 0.0 if ideal else math.radians(config.sensors.noise_std_deg)
@@ -169,12 +197,18 @@ class SeaRobot:
         slot = {name: k for k, name in enumerate(torque_joints)}
         self._servo_slots = [(slot[model.servo_joints[n]], self.servos[n]) for n in self.driven]
         self._spring_slots = [
-            (slot[s.spring], self.springs[s.name]) for s in model.seas if s.spring in slot
+            (slot[s.spring], self.plant_springs[s.name]) for s in model.seas if s.spring in slot
         ]
         torque_fns = [None] * len(torque_joints)
         for k, actuator in self._spring_slots + self._servo_slots:
             torque_fns[k] = actuator.torque
         self._torque_fns = torque_fns  # (position, velocity) -> torque, in _torque_indices order
+        # per-step peak tracking (safety peaks never come from a sampled log)
+        self._spring_names = [s.name for s in model.seas if s.spring in slot]
+        self._servo_caps = [
+            (k, SATURATION_FRACTION * servo.max_torque_nm) for k, servo in self._servo_slots
+        ]
+        self.reset_peaks()
         self._all_indices = self.joint_map.indices(model.dof_names)
         self._states_shared = self._all_indices == self._torque_indices
         self._fresh_states = None
@@ -210,6 +244,37 @@ class SeaRobot:
         ]
         self._ff_deflection = [0.0] * len(model.seas)
 
+    def reset_peaks(self) -> None:
+        """Start the per-step peak tracking afresh (done by :meth:`reset`)."""
+        n = len(self._forces)
+        self._force_max, self._force_min = [0.0] * n, [0.0] * n
+        self._spring_max = [0.0] * len(self._spring_slots)
+        self._spring_min = [0.0] * len(self._spring_slots)
+        self._saturated_steps = [0] * len(self._servo_caps)
+        self._saturated_longest = [0] * len(self._servo_caps)
+
+    def step_peaks(self) -> dict[str, dict[str, float]]:
+        """Peaks over every physics step since the last reset, by joint: the spring torque on
+        the output including damping and the hard stop [N m], the spring deflection [deg], the
+        servo output torque [N m] and the longest time at the Torque Limit cap [s]."""
+        out: dict[str, dict[str, float]] = {
+            "peak_spring_torque_nm": {},
+            "peak_spring_deflection_deg": {},
+            "peak_servo_torque_nm": {},
+            "longest_saturation_s": {},
+        }
+        for i, (k, _) in enumerate(self._spring_slots):
+            name = self._spring_names[i]
+            out["peak_spring_torque_nm"][name] = max(self._force_max[k], -self._force_min[k])
+            out["peak_spring_deflection_deg"][name] = math.degrees(
+                max(self._spring_max[i], -self._spring_min[i])
+            )
+        for i, (k, _) in enumerate(self._servo_caps):
+            name = self.driven[i]
+            out["peak_servo_torque_nm"][name] = max(self._force_max[k], -self._force_min[k])
+            out["longest_saturation_s"][name] = self._saturated_longest[i] * self.dt_physics
+        return out
+
     def _build_controllers(self) -> None:
         cfg = self.config.controller
         self.controller_params: dict[str, HybridParams] = {}
@@ -238,6 +303,11 @@ class SeaRobot:
                 recovery_time_constant_s=cfg.recovery_time_constant_s,
                 hysteresis_nm=cfg.hysteresis_nm,
                 min_dwell_s=cfg.min_dwell_s,
+                guard_deflection_rad=(
+                    cfg.deflection_guard_fraction * self.springs[name].design_deflection_rad
+                    if is_sea and cfg.deflection_guard_fraction > 0
+                    else math.inf
+                ),
             )
         self.controller_states = {name: HybridState() for name in self.servo_names}
 
@@ -425,6 +495,7 @@ class SeaRobot:
                 physicsClientId=cid,
             )
         self.controller_states = {name: HybridState() for name in self.servo_names}
+        self.reset_peaks()
         self.hold_angles = dict(arm_angles)
         self.last_commands = {}
         self.step_count = 0
@@ -487,6 +558,7 @@ class SeaRobot:
                 reading.motor_rad + reading.spring_rad,
                 reading.tau_interaction_nm,
                 ff[k] + (vels[k] * servo.time_constant_s if lead_on else 0.0),
+                reading.spring_rad,
             )
             command, self.controller_states[name] = hybrid_step(
                 self.controller_params[name], self.controller_states[name], inputs, dt
@@ -505,6 +577,19 @@ class SeaRobot:
         self._forces = forces = [
             torque(st[0], st[1]) for torque, st in zip(self._torque_fns, states, strict=False)
         ]
+        self._force_max = list(map(max, self._force_max, forces))
+        self._force_min = list(map(min, self._force_min, forces))
+        deflections = [states[k][0] for k, _ in self._spring_slots]
+        self._spring_max = list(map(max, self._spring_max, deflections))
+        self._spring_min = list(map(min, self._spring_min, deflections))
+        runs, longest = self._saturated_steps, self._saturated_longest
+        for i, (k, cap) in enumerate(self._servo_caps):
+            if forces[k] >= cap or forces[k] <= -cap:
+                runs[i] += 1
+                if runs[i] > longest[i]:
+                    longest[i] = runs[i]
+            else:
+                runs[i] = 0
         pb.setJointMotorControlArray(
             self.body_id,
             self._torque_indices,

@@ -1,12 +1,15 @@
 """Safety metrics of a run with a person, against ISO/TS 15066 and the hardware's limits.
 
-Inputs are a run's log (controller-rate samples, :class:`sea_arm.simulation.Recorder`) and
-when the person touched the arm (``human.touching``, ``human.force_n``). Definitions:
+Inputs are a run's controller-period rows (:meth:`sea_arm.simulation.Recorder.controller_arrays`),
+when the person touched the arm (``human.touching``, ``human.force_n``), and the peaks the robot
+and the person's loads tracked at every physics step (:meth:`sea_arm.robot.SeaRobot.step_peaks`):
+a peak never comes from a sampled log, so it cannot under-read. Definitions:
 
 - ``peak_contact_force_n``: the largest force between the person and the robot [N];
 - ``iso15066``: the body region's quasi-static and transient force limits (ISO/TS 15066:2016
   Annex A) and ``margin`` = limit / peak (> 1 is inside the limit);
-- per joint: ``peak_spring_torque_nm`` (Ks theta_s, SEA joints), ``peak_servo_torque_nm``,
+- per joint: ``peak_spring_torque_nm`` (the spring's torque on the output, damping and hard stop
+  included, SEA joints), ``peak_servo_torque_nm``,
   ``servo_overload`` (the servo sat at its Torque Limit cap for ``OVERLOAD_MIN_S`` or longer: the
   load was more than it can hold), ``peak_spring_deflection_deg`` (design limit 10 deg),
   ``time_in_compensation_s``, ``switch_count``, ``false_switches`` (switches into compensation
@@ -34,7 +37,6 @@ ISO_BODY_MODEL = {  # effective spring constant [N/m] and mass [kg] (ISO/TS 1506
     "upper arm": (30e3, 3.0),
 }
 OVERLOAD_MIN_S = 0.02  # saturated this long counts as an overload [s]
-SATURATION_FRACTION = 0.999  # of the Torque Limit cap
 RELEASE_MARGIN_S = 0.2  # switches this soon after a release are not false [s]
 RELEASE_SETTLE_S = 0.5  # tracking excludes this long after a release [s]
 RECOVERY_BAND_M = 0.02  # "back at the nominal gesture" (issue: within 2 cm)
@@ -99,8 +101,10 @@ def safety_metrics(
     region: str,
     grip_time_s: float | None = None,
     target_m=None,
+    loads=(),
 ) -> dict:
-    """The metrics above for one run; ``robot`` is the run's :class:`SeaRobot`."""
+    """The metrics above for one run; ``robot`` is the run's :class:`SeaRobot`, ``loads`` the
+    person's (their ``peak_force_n``, tracked every physics step, bounds the contact peak)."""
     model = robot.model
     t = log["time_s"]
     dt = float(t[1] - t[0])
@@ -109,23 +113,27 @@ def safety_metrics(
     allowed = touching_window(log, RELEASE_MARGIN_S)
     untouched = ~touching_window(log, RELEASE_SETTLE_S)
     peak_force = float(force.max()) if len(force) else 0.0
+    for load in loads:
+        peak_force = max(peak_force, float(getattr(load, "peak_force_n", 0.0)))
+    steps = robot.step_peaks()
     joints = {key: {} for key in (
         "peak_servo_torque_nm", "servo_overload", "switch_count", "false_switches",
         "time_in_compensation_s", "tracking_rms_deg", "joint_limit_violations",
         "peak_spring_torque_nm", "peak_spring_deflection_deg")}  # fmt: skip
     for name in robot.servo_names:
-        servo = robot.servos[name]
-        torque = np.nan_to_num(np.abs(log[f"{name}.servo_torque_nm"]))
-        saturated = torque >= SATURATION_FRACTION * servo.max_torque_nm
-        longest = _longest_run(saturated) * dt
         mode = log[f"{name}.mode"].astype(bool)
         edges = rising_edges(mode)
         error = log[f"{name}.arm_rad"] - log[f"{name}.reference_rad"]
         lower, upper = model.position_limits[model.servo_joints[name]]
         motor = log[f"{name}.motor_rad"]
         beyond = (motor < lower - LIMIT_TOL_RAD) | (motor > upper + LIMIT_TOL_RAD)
-        joints["peak_servo_torque_nm"][name] = float(torque.max())
-        joints["servo_overload"][name] = bool(longest >= OVERLOAD_MIN_S)
+        held = name not in steps["peak_servo_torque_nm"]  # clamped (single-joint mode)
+        joints["peak_servo_torque_nm"][name] = (
+            math.nan if held else steps["peak_servo_torque_nm"][name]
+        )
+        joints["servo_overload"][name] = (
+            False if held else bool(steps["longest_saturation_s"][name] >= OVERLOAD_MIN_S)
+        )
         joints["switch_count"][name] = int(len(edges))
         joints["false_switches"][name] = int(np.count_nonzero(~allowed[edges]))
         joints["time_in_compensation_s"][name] = float(mode.sum() * dt)
@@ -134,11 +142,16 @@ def safety_metrics(
         )
         joints["joint_limit_violations"][name] = int(np.count_nonzero(beyond))
         if name in robot.springs:
-            joints["peak_spring_torque_nm"][name] = float(
-                np.abs(log[f"{name}.spring_torque_nm"]).max()
+            tracked = name in steps["peak_spring_torque_nm"]  # not a locked spring
+            joints["peak_spring_torque_nm"][name] = (
+                steps["peak_spring_torque_nm"][name]
+                if tracked
+                else float(np.abs(log[f"{name}.spring_torque_nm"]).max())
             )
-            joints["peak_spring_deflection_deg"][name] = float(
-                np.degrees(np.abs(log[f"{name}.spring_rad"]).max())
+            joints["peak_spring_deflection_deg"][name] = (
+                steps["peak_spring_deflection_deg"][name]
+                if tracked
+                else float(np.degrees(np.abs(log[f"{name}.spring_rad"]).max()))
             )
     metrics = {"peak_contact_force_n": peak_force, "iso15066": iso15066(region, peak_force)}
     metrics.update(joints)
@@ -174,11 +187,3 @@ def safety_metrics(
         )
     )
     return metrics
-
-
-def _longest_run(flag: np.ndarray) -> int:
-    longest = current = 0
-    for value in flag:
-        current = current + 1 if value else 0
-        longest = max(longest, current)
-    return longest

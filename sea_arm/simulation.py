@@ -16,11 +16,13 @@ import numpy as np
 import pybullet as pb
 
 from .config import Config
-from .model import RobotModel
+from .model import PyBulletJointMap, RobotModel
 from .presets import ROBOTS
 from .robot import SeaRobot
 
 Vector = tuple[float, float, float]
+# where plant.payload_kg sits: a point mass at this link's frame (the arm's palm, the bench's tip)
+PAYLOAD_LINKS = {"arm": "palm", "bench": "bench_tip", "rig": "flywheel"}
 
 
 def _cross(a: Vector, b: Vector) -> Vector:
@@ -100,7 +102,8 @@ class AxisTorque(ExternalLoad):
 
 
 class Recorder:
-    """Controller-rate log of a run: time and, per joint, angles, torques, references and mode."""
+    """Log of a run at ``log.rate_hz``: time and, per joint, angles, torques, references and
+    mode."""
 
     def __init__(self):
         self.columns: dict[str, list[float]] = {}
@@ -108,12 +111,15 @@ class Recorder:
     def add(self, key: str, value: float) -> None:
         self.columns.setdefault(key, []).append(value)
 
-    def record(self, sim: Simulation, references: dict[str, float]) -> None:
+    def record(self, sim: Simulation, references: dict[str, float], tick: bool = True) -> None:
+        """One row; ``tick``: a controller period started in this step (the measurements and
+        commands are fresh; between periods they are the last period's)."""
         robot = sim.robot
         positions = robot.joint_positions()
         arm = robot.arm_angles(positions)
         torques = robot.servo_torques()
         self.add("time_s", sim.time_s)
+        self.add("controller_tick", float(tick))
         for name in robot.servo_names:
             command = robot.last_commands.get(name)
             reading = robot.last_readings[name]
@@ -133,7 +139,9 @@ class Recorder:
                 sea = next(s for s in robot.model.seas if s.name == name)
                 deflection = positions[sea.spring]
                 self.add(f"{name}.spring_rad", deflection)
-                self.add(f"{name}.spring_torque_nm", -robot.springs[name].torque(deflection, 0.0))
+                # the plant's elastic torque (the estimator's belief is tau_interaction_nm)
+                spring = robot.plant_springs[name]
+                self.add(f"{name}.spring_torque_nm", -spring.torque(deflection, 0.0))
                 self.add(f"{name}.tau_interaction_nm", reading.tau_interaction_nm)
 
         for load in sim.loads:
@@ -142,7 +150,17 @@ class Recorder:
                 record(self)
 
     def arrays(self) -> dict[str, np.ndarray]:
+        """Every row, at ``log.rate_hz``."""
         return {k: np.asarray(v, dtype=float) for k, v in self.columns.items()}
+
+    def controller_arrays(self) -> dict[str, np.ndarray]:
+        """The rows of the controller periods only: what metrics are computed from, so that
+        they do not depend on ``log.rate_hz``."""
+        full = self.arrays()
+        if "controller_tick" not in full:
+            return full
+        rows = full["controller_tick"] > 0.5
+        return {k: v[rows] for k, v in full.items()}
 
 
 class Simulation:
@@ -162,6 +180,11 @@ class Simulation:
             physicsClientId=cid,
         )
         self.model = RobotModel(preset.urdf)
+        links = range(-1, pb.getNumJoints(self.body_id, physicsClientId=cid))
+        self._link_dynamics = {  # the URDF's masses and inertias, before any plant factor
+            j: pb.getDynamicsInfo(self.body_id, j, physicsClientId=cid)[:3:2] for j in links
+        }
+        self._apply_plant(config)
         self.robot = SeaRobot(
             cid,
             self.body_id,
@@ -183,6 +206,8 @@ class Simulation:
         pb.setGravity(0.0, 0.0, -config.physics.gravity_m_per_s2, physicsClientId=self.client_id)
         pb.setTimeStep(1.0 / config.physics.rate_hz, physicsClientId=self.client_id)
         self.config = config
+        self.robot.armature.restore_links()  # the hubs' own inertia, before the plant's factors
+        self._apply_plant(config)
         self.robot = SeaRobot(
             self.client_id,
             self.body_id,
@@ -195,6 +220,27 @@ class Simulation:
         self.loads = []
         self.time_s = 0.0
 
+    def _apply_plant(self, config: Config) -> None:
+        """Link masses and inertias x ``plant.mass_scale``, and the payload, in PyBullet only:
+        Pinocchio (the estimator's and the feedforward's belief) keeps the URDF's."""
+        plant, cid = config.plant, self.client_id
+        payload_link = None
+        if plant.payload_kg > 0.0:
+            payload_link = PyBulletJointMap(pb, self.body_id, cid).link_index[
+                PAYLOAD_LINKS[config.robot]
+            ]
+        for link, (mass, inertia) in self._link_dynamics.items():
+            if link == -1:
+                continue  # the fixed base: its mass does nothing
+            scaled = mass * plant.mass_scale + (plant.payload_kg if link == payload_link else 0.0)
+            pb.changeDynamics(
+                self.body_id,
+                link,
+                mass=scaled,
+                localInertiaDiagonal=[v * plant.mass_scale for v in inertia],
+                physicsClientId=cid,
+            )
+
     def __enter__(self) -> Simulation:
         return self
 
@@ -205,6 +251,11 @@ class Simulation:
         if self.client_id is not None and pb.isConnected(self.client_id):
             pb.disconnect(self.client_id)
         self.client_id = None
+
+    @property
+    def log_period_steps(self) -> int:
+        """Physics steps between two log rows (``log.rate_hz``)."""
+        return max(1, round(self.config.physics.rate_hz / self.config.log.rate_hz))
 
     @property
     def dt(self) -> float:
@@ -222,9 +273,10 @@ class Simulation:
     ) -> bool:
         """One physics step; returns True when a controller period started in it (and then logs
         the state, measurements and commands of that instant to ``recorder``)."""
+        log_now = self.robot.step_count % self.log_period_steps == 0
         tick = self.robot.step(references, velocities)
-        if tick and recorder is not None:
-            recorder.record(self, references)
+        if log_now and recorder is not None:
+            recorder.record(self, references, tick)
         for load in self.loads:
             load.apply(self, self.time_s)
         pb.stepSimulation(physicsClientId=self.client_id)

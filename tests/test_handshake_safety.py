@@ -22,9 +22,9 @@ SEED = 2026
 
 @pytest.fixture(scope="module")
 def population():
-    people = draw_people(POPULATION, SEED)
-    run = scenarios.get("handshake").run
     base = build_config("handshake")
+    people = draw_people(POPULATION, SEED, base.population.ranges())  # population.* keys
+    run = scenarios.get("handshake").run
     hybrid = {p.index: run(handshake_config("sea-hybrid", p, base)).metrics for p in people}
     tugs = [p for p in people if p.draws["tug_magnitude_n"] >= TUG_CASE_MIN_N]
     rigid = {p.index: run(handshake_config("rigid", p, base)).metrics for p in tugs}

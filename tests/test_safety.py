@@ -45,22 +45,43 @@ def test_switches_compensation_time_and_false_switches(robot):
     mode[120:150] = 1  # during contact: 0.3 s
     mode[205:210] = 1  # 0.05 s after the release: allowed (the spring unloads)
     mode[300:320] = 1  # nobody touching: a false switch
-    log["elbow.servo_torque_nm"][50] = 0.5
     m = safety_metrics(log, robot, "hand")
     assert m["switch_count"]["elbow"] == 3
     assert m["false_switches"]["elbow"] == 1
     assert m["time_in_compensation_s"]["elbow"] == pytest.approx((30 + 5 + 20) * DT)
-    assert m["peak_servo_torque_nm"]["elbow"] == 0.5
     assert m["false_switches"]["shoulder_pitch"] == 0
 
 
+def _drive(robot, joint_slot_torques: dict[int, list[float]]) -> None:
+    """Step the robot's actuator path with scripted torques on some slots (the peak trackers
+    see them exactly as they see the models' torques)."""
+    robot.reset_peaks()
+    saved = list(robot._torque_fns)
+    steps = max(len(v) for v in joint_slot_torques.values())
+    try:
+        for k in range(steps):
+            for slot, values in joint_slot_torques.items():
+                value = values[k] if k < len(values) else 0.0
+                robot._torque_fns[slot] = lambda q, v, value=value: value
+            robot.apply_actuators()
+    finally:
+        robot._torque_fns[:] = saved
+
+
+def _servo_slot(robot, name):
+    return robot._servo_slots[robot.driven.index(name)][0]
+
+
 def test_overload_is_a_saturation_that_lasts(robot):
-    log = synthetic_log(robot)
+    """Saturation is counted every physics step (1 ms), not from the 100 Hz log."""
     cap = robot.servos["elbow"].max_torque_nm
-    log["elbow.servo_torque_nm"][100] = -cap  # one sample: 10 ms, shorter than 20 ms
-    assert not safety_metrics(log, robot, "hand")["servo_overload"]["elbow"]
-    log["elbow.servo_torque_nm"][200:203] = cap  # 30 ms at the cap
-    assert safety_metrics(log, robot, "hand")["servo_overload"]["elbow"]
+    slot = _servo_slot(robot, "elbow")
+    _drive(robot, {slot: [0.0] * 5 + [-cap] * 15 + [0.0] * 5 + [cap] * 19})  # 15 and 19 ms
+    m = safety_metrics(synthetic_log(robot), robot, "hand")
+    assert not m["servo_overload"]["elbow"]
+    assert m["peak_servo_torque_nm"]["elbow"] == pytest.approx(cap)
+    _drive(robot, {slot: [0.0] * 5 + [cap] * 21})  # 21 ms at the cap
+    assert safety_metrics(synthetic_log(robot), robot, "hand")["servo_overload"]["elbow"]
 
 
 def test_contact_force_and_iso_margin(robot):
@@ -74,14 +95,13 @@ def test_contact_force_and_iso_margin(robot):
 
 def test_spring_peaks_limits_and_tracking(robot):
     log = synthetic_log(robot)
-    log["elbow.spring_rad"][10] = math.radians(-4.0)
-    log["elbow.spring_torque_nm"][10] = 0.26
+    spring_slot = next(k for k, s in robot._spring_slots if s is robot.plant_springs["elbow"])
+    _drive(robot, {spring_slot: [0.1, -0.26, 0.2]})  # one 1 ms step at -0.26 N m
     lower = robot.model.position_limits["elbow_motor"][0]
     log["elbow.motor_rad"][330:335] = lower - math.radians(2)  # 5 samples beyond the limit
     log["shoulder_roll.arm_rad"][:] = math.radians(1.0)  # 1 deg tracking error everywhere
     m = safety_metrics(log, robot, "hand")
-    assert m["peak_spring_deflection_deg"]["elbow"] == pytest.approx(4.0)
-    assert m["peak_spring_torque_nm"]["elbow"] == 0.26
+    assert m["peak_spring_torque_nm"]["elbow"] == pytest.approx(0.26)
     assert m["joint_limit_violations"]["elbow"] == 5
     assert m["tracking_rms_deg"]["shoulder_roll"] == pytest.approx(1.0)
 

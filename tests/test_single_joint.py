@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from sea_arm.cli import main
 from sea_arm.compare import compare
+from sea_arm.model import RobotModel
 from sea_arm.presets import ROBOTS
 from sea_arm.runner import build_config, run_scenario
 
 SEAS = sorted(ROBOTS["arm"].default_ks_nm_per_deg)
+ROBOTS_MODEL = RobotModel(ROBOTS["arm"].urdf)
 SCENARIOS = ["bench-load-test", "bench-stiffness", "bench-fixed", "bench-sine",
              "bench-sine-disturbed"]  # fmt: skip
 HELD_MOTION_TOL_DEG = 0.5  # the issue's bound on the locked joints
@@ -94,3 +98,18 @@ def test_compare_by_joint(tmp_path):
     assert list(table) == ["rig", *[f"arm.{j}" for j in ROBOTS["arm"].default_ks_nm_per_deg]]
     assert table["arm.shoulder_pitch"]["ks_fit_nm_per_deg"] > 2 * table["rig"]["ks_fit_nm_per_deg"]
     assert (tmp_path / "compare.csv").read_text().startswith("metric,rig,arm.shoulder_pitch")
+
+
+@pytest.mark.parametrize("joint", SEAS)
+def test_fixed_reference_stays_off_the_motor_limit_and_the_spring_stop(runs, joint):
+    """Pushes scaled to the joint's threshold, the held angle chosen so gravity plus the push fit
+    the spring's design range: the arm's SEAs yield like the bench's without running away."""
+    config, metrics = runs[(joint, "bench-fixed")]
+    assert metrics["switch_count"] == 2  # the two pushes above tau0, not the two below
+    assert metrics["peak_spring_deflection_deg"] < config.springs[joint].design_deflection_deg
+    # the modified reference is clipped at the limit: a deviation short of the distance from the
+    # held angle to the nearer limit means the motor never reached it
+    lower, upper = (math.degrees(v) for v in ROBOTS_MODEL.position_limits[f"{joint}_motor"])
+    held = config.scenario.reference_deg
+    room = min(held - lower, upper - held)
+    assert metrics["max_deviation_deg"] - metrics["peak_spring_deflection_deg"] < room

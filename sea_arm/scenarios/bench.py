@@ -15,13 +15,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import Config, _check
-from ..disturbance import TipPush, pushes_from_lists
+from ..disturbance import PUSH_KINDS, TipPush, pushes_from_lists
 from ..simulation import Recorder, Simulation
 from ..trajectory import minimum_jerk
 from . import Scenario, ScenarioResult, register
 from .subject import (
+    fixed_defaults,
     held_joint_motion,
-    no_defaults,
     sine_defaults,
     sine_disturbed_defaults,
     subject_of,
@@ -73,12 +73,26 @@ class FixedParams:
     push_force_n: tuple[float, ...] = (0.6, -0.6, 2.5, -2.5)
     timing_jitter_s: float = 0.0  # seeded uniform jitter of each push's start [s]
     force_jitter_fraction: float = 0.0  # seeded uniform relative jitter of each push's force
+    # "force": each push is a force source (it cannot be yielded from); "hand": a person's hand
+    # pushing through its impedance (a rigid arm feels the push profile, a yielding one less)
+    push_kind: str = "force"
+    push_stiffness_n_per_m: float = 400.0  # the hand's endpoint stiffness (200-1000 N/m)
+    push_damping_n_s_per_m: float = 15.0  # and damping (5-30 N s/m)
 
     def __post_init__(self):
         _check(self.duration_s > 0, "duration_s", self.duration_s, "must be > 0")
         _check(self.timing_jitter_s >= 0, "timing_jitter_s", self.timing_jitter_s, "must be >= 0")
         _check(0 <= self.force_jitter_fraction < 1, "force_jitter_fraction",
                self.force_jitter_fraction, "in [0, 1)")  # fmt: skip
+        _check_push_kind(self)
+
+
+def _check_push_kind(p) -> None:
+    _check(p.push_kind in PUSH_KINDS, "push_kind", p.push_kind, "force or hand")
+    _check(100.0 <= p.push_stiffness_n_per_m <= 3000.0, "push_stiffness_n_per_m",
+           p.push_stiffness_n_per_m, "within the physical range 100-3000 N/m")  # fmt: skip
+    _check(1.0 <= p.push_damping_n_s_per_m <= 80.0, "push_damping_n_s_per_m",
+           p.push_damping_n_s_per_m, "within the physical range 1-80 N s/m")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -111,6 +125,15 @@ class SineDisturbedParams(SineParams):
     push_force_n: tuple[float, ...] = (3.0,)
     timing_jitter_s: float = 0.0
     force_jitter_fraction: float = 0.0
+    # "force": each push is a force source (it cannot be yielded from); "hand": a person's hand
+    # pushing through its impedance (a rigid arm feels the push profile, a yielding one less)
+    push_kind: str = "force"
+    push_stiffness_n_per_m: float = 400.0  # the hand's endpoint stiffness (200-1000 N/m)
+    push_damping_n_s_per_m: float = 15.0  # and damping (5-30 N s/m)
+
+    def __post_init__(self):
+        super().__post_init__()
+        _check_push_kind(self)
 
 
 def _pushes(config: Config):
@@ -119,6 +142,35 @@ def _pushes(config: Config):
     return pushes_from_lists("scenario", p.push_start_s, p.push_rise_s, p.push_hold_s,
                              p.push_release_s, p.push_force_n, rng, p.timing_jitter_s,
                              p.force_jitter_fraction)  # fmt: skip
+
+
+END_OF_HOLD_MARGIN_S = 0.02  # "end of the hold": this long before the release starts [s]
+
+
+def _tip_push(subject, pushes, p) -> TipPush:
+    return TipPush(subject.tip, subject.spring, pushes, p.push_kind, p.push_stiffness_n_per_m,
+                   p.push_damping_n_s_per_m, subject.joint)  # fmt: skip
+
+
+def _transmitted(log: dict, j: str, pushes, lever_m: float) -> dict:
+    """Per push, the torque the push transmits [N m] when the controller switches into
+    compensation and at the end of the push's hold (None: it did not switch)."""
+    t, mode = log["time_s"], log[f"{j}.mode"].astype(bool)
+    applied = log.get("push_applied_force_n", np.zeros_like(t)) * lever_m
+    at_switch, at_end = [], []
+    for q in pushes:
+        inside = (t >= q.start_s) & (t < q.end_s) & mode
+        if not inside.any():
+            at_switch.append(None)
+            at_end.append(None)
+            continue
+        k = int(np.flatnonzero(inside)[0])
+        hold_end = q.start_s + q.rise_s + q.hold_s - END_OF_HOLD_MARGIN_S
+        end = min(int(np.searchsorted(t, hold_end)), len(t) - 1)
+        at_switch.append(float(applied[min(k + 1, len(t) - 1)]))
+        at_end.append(float(applied[end]))
+    return {"transmitted_torque_at_switch_nm": at_switch,
+            "transmitted_torque_end_of_hold_nm": at_end}  # fmt: skip
 
 
 def _lever_m(sim: Simulation, subject) -> float:
@@ -139,13 +191,16 @@ def run_fixed(config: Config, progress=None) -> ScenarioResult:
     with Simulation(config, subject.held) as sim:
         sim.reset(subject.pose(reference))
         lever = _lever_m(sim, subject)
-        load = TipPush(subject.tip, subject.spring, pushes)
+        load = _tip_push(subject, pushes, p)
         sim.loads.append(load)
         recorder = Recorder()
         _progress_runner(sim, p.duration_s, lambda t: ({j: reference}, {}), recorder, progress)
         ks = sim.robot.springs[j].stiffness_nm_per_rad
-    log = recorder.arrays()
+        peaks = sim.robot.step_peaks()
+    log = recorder.controller_arrays()
+    full_log = recorder.arrays()
     log["push_force_n"] = np.array([load.force_now(t) for t in log["time_s"]])
+    full_log["push_force_n"] = np.array([load.force_now(x) for x in full_log["time_s"]])
     t = log["time_s"]
     error_deg = np.degrees(log[f"{j}.arm_rad"] - reference)
     ref_shift_deg = np.degrees(log[f"{j}.reference_modified_rad"] - reference)
@@ -171,11 +226,14 @@ def run_fixed(config: Config, progress=None) -> ScenarioResult:
         else 0.0,
         "recovery_time_s": first_time_within(t, error_deg, last_end, RECOVERY_BAND_DEG),
         "push_torque_nm": [q.force_n * lever for q in pushes],
+        "push_kind": p.push_kind,
+        **_transmitted(log, j, pushes, lever),
     }
     metrics["joint"] = j
+    metrics.update({key: values.get(j) for key, values in peaks.items()})
     metrics.update(held_joint_motion(log, subject))
     figure = _figure_fixed(log, j, reference, tau0)
-    return ScenarioResult(metrics, log, {"fixed_reference": figure})
+    return ScenarioResult(metrics, full_log, {"fixed_reference": figure})
 
 
 def _spring_change(log, j: str, pushes, t) -> float:
@@ -237,12 +295,14 @@ def run_sine(config: Config, progress=None) -> ScenarioResult:
         sim.reset(subject.pose(reference(0.0)[0][j]))
         load = None
         if disturbed:
-            load = TipPush(subject.tip, subject.spring, _pushes(config))
+            load = _tip_push(subject, _pushes(config), p)
             sim.loads.append(load)
         recorder = Recorder()
         _progress_runner(sim, p.duration_s, reference, recorder, progress)
         upper = servo.upper_rad
-    log = recorder.arrays()
+        peaks = sim.robot.step_peaks()
+    log = recorder.controller_arrays()
+    full_log = recorder.arrays()
     t = log["time_s"]
     ref = log[f"{j}.reference_rad"]
     ref_mod = log[f"{j}.reference_modified_rad"]
@@ -254,6 +314,7 @@ def run_sine(config: Config, progress=None) -> ScenarioResult:
         "switch_count": switch_count(log[f"{j}.mode"]),
         "max_abs_tau_interaction_nm": float(np.abs(log[f"{j}.tau_interaction_nm"]).max()),
         "joint": j,
+        **{key: values.get(j) for key, values in peaks.items()},
         **held_joint_motion(log, subject),
     }
     tau0 = config.springs[j].tau0_nm
@@ -263,6 +324,7 @@ def run_sine(config: Config, progress=None) -> ScenarioResult:
         figure = _figure_sine(log, j, None, tau0, upper)
     else:
         log["push_force_n"] = np.array([load.force_now(x) for x in t])
+        full_log["push_force_n"] = np.array([load.force_now(x) for x in full_log["time_s"]])
         last_end = max(q.end_s for q in load.pushes)
         shift_deg = np.degrees(ref_mod - ref)
         metrics.update(
@@ -278,7 +340,7 @@ def run_sine(config: Config, progress=None) -> ScenarioResult:
         )
         figure = _figure_sine(log, j, ref_mod, tau0, upper)
     stem = "sine_disturbed" if disturbed else "sine"
-    return ScenarioResult(metrics, log, {stem: figure})
+    return ScenarioResult(metrics, full_log, {stem: figure})
 
 
 def _shade_compensation(ax, t, mode):
@@ -338,7 +400,7 @@ def _figure_sine(log, j, ref_mod, tau0, upper):
 
 SCENARIOS = (
     ("bench-fixed", "paper Fig. 6: fixed reference, pushes below and above tau0",
-     FixedParams, run_fixed, no_defaults),
+     FixedParams, run_fixed, fixed_defaults),
     ("bench-sine", "paper Fig. 7: sine at the servo's top speed, no disturbance",
      SineParams, run_sine, sine_defaults),
     ("bench-sine-disturbed", "paper Fig. 8: sine with a push above tau0; 210 deg limit",

@@ -87,9 +87,10 @@ def run_load_test(config: Config, progress=None) -> ScenarioResult:
         "paper_tmax_nm": 0.64 / 0.7,
         "paper_kd_nm_per_deg": 0.064,
     }
-    log = recorder.arrays()
+    log = recorder.controller_arrays()
+    full_log = recorder.arrays()
     metrics.update(held_joint_motion(log, subject))
-    return ScenarioResult(metrics, log, {"load_test": _figure_load_test(log, p, held, j)})
+    return ScenarioResult(metrics, full_log, {"load_test": _figure_load_test(log, p, held, j)})
 
 
 @dataclass(frozen=True)
@@ -154,9 +155,10 @@ def run_stiffness(config: Config, progress=None) -> ScenarioResult:
         "paper_ksim_nm_per_deg": 0.0656,
     }
     figure = _figure_stiffness(deflection_deg, torque, slope, intercept, r2, ks_model)
-    log = recorder.arrays()
+    log = recorder.controller_arrays()
+    full_log = recorder.arrays()
     metrics.update(held_joint_motion(log, subject))
-    return ScenarioResult(metrics, log, {"stiffness": figure})
+    return ScenarioResult(metrics, full_log, {"stiffness": figure})
 
 
 def _figure_load_test(log, p: LoadTestParams, held: int, j: str):

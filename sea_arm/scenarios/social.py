@@ -23,7 +23,7 @@ import numpy as np
 
 from ..config import Config, _check
 from ..gestures import ArmIK, GestureTrajectory, check_speeds
-from ..human import BumpBody, HandCoupling, pull_profile, shake_motion
+from ..human import ZERO, BumpBody, HandCoupling, hand_tug, pull_profile, shake_motion
 from ..safety import ISO_BODY_MODEL, safety_metrics
 from ..simulation import Recorder, Simulation
 from . import Scenario, ScenarioResult, register
@@ -51,6 +51,7 @@ GRIP_DAMPING_RANGE = (1.0, 80.0)  # [N s/m]
 SHAKE_FREQUENCY_RANGE = (0.5, 8.0)  # [Hz]
 SHAKE_AMPLITUDE_RANGE = (0.0, 0.10)  # [m]
 TUG_FORCE_MAX_N = 100.0
+TUG_KINDS = ("force", "hand")
 
 
 def _in(key, value, bounds, unit):
@@ -93,9 +94,14 @@ class HandshakeParams(PersonParams):
     tug_rise_s: float = 0.2
     tug_hold_s: float = 0.6
     tug_release_s: float = 0.2
+    # "force": the tug is a force source, whatever the arm does (the worst case); "hand": the
+    # person's hand moves towards where the tug would take a rigid arm (tug / grip stiffness)
+    # and pulls through its impedance, so an arm that yields feels less
+    tug_kind: str = "force"
 
     def __post_init__(self):
         self.check_person()
+        _check(self.tug_kind in TUG_KINDS, "tug_kind", self.tug_kind, "force or hand")
         for name in ("reach_s", "contact_s", "return_s", "tug_rise_s", "tug_release_s"):
             _check(getattr(self, name) > 0, name, getattr(self, name), "must be > 0")
         for name in ("pre_contact_s", "rest_s", "shake_delay_s", "tug_start_s", "tug_hold_s"):
@@ -234,15 +240,18 @@ def simulate(sim: Simulation, trajectory, person, region, grip_key=None, progres
         sim.run(trajectory.duration_s / chunks, trajectory, recorder)
         if progress is not None:
             progress((k + 1) / chunks)
-    log = recorder.arrays()
+    log = recorder.controller_arrays()
+    full_log = recorder.arrays()
     grip = trajectory.marks.get(grip_key) if grip_key else None
     target = getattr(p, "target_m", None)
-    metrics = safety_metrics(log, sim.robot, region, grip, target)
+    metrics = safety_metrics(log, sim.robot, region, grip, target, loads=sim.loads)
     metrics["gesture_marks_s"] = trajectory.marks
     metrics["gesture_duration_s"] = trajectory.duration_s
     metrics["peak_speed_fraction"] = trajectory.speed_fractions
     robot = sim.robot
-    return ScenarioResult(metrics, log, {"safety": lambda: _figure(log, robot, metrics, config)})
+    return ScenarioResult(
+        metrics, full_log, {"safety": lambda: _figure(log, robot, metrics, config)}
+    )
 
 
 def _hand_person(sim, p: HandshakeParams, trajectory):
@@ -253,6 +262,8 @@ def _hand_person(sim, p: HandshakeParams, trajectory):
     tug = pull_profile(
         grip + p.tug_start_s, p.tug_rise_s, p.tug_hold_s, p.tug_release_s, tuple(p.tug_force_n)
     )
+    if p.tug_kind == "hand":
+        shake, tug = hand_tug(shake, tug, p.grip_stiffness_n_per_m), (lambda t: ZERO)
     return HandCoupling(
         "palm",
         (0.0, 0.0, 0.0),

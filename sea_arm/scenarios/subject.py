@@ -95,6 +95,54 @@ def sine_disturbed_defaults(joint: str) -> dict:
     return out
 
 
+BENCH_PUSH_TORQUES_OVER_TAU0 = (0.45, -0.45, 1.875, -1.875)  # bench-fixed: 0.09, 0.375 N m / 0.2
+BENCH_TAU0_NM = 0.2
+FIXED_DEFLECTION_SHARE = 0.85  # gravity + the largest push within this share of the design range
+# the arm's joints yield at half the bench's speed per tau0 of excess: hanging, the shoulder has
+# only 45 deg of range below it, and the bench's push yields it 50 deg
+FIXED_YIELD_SPEED_SHARE = 0.5
+
+
+def fixed_defaults(joint: str) -> dict:
+    """bench-fixed on an arm joint as on the bench, relative to the joint: the pushes are the
+    bench's in units of the joint's tau0 (at the palm's lever), the compensation gain scales by
+    the bench's tau0 over the joint's (the same excess in units of tau0 moves the reference at the
+    same speed), and the held angle is the highest up to 90 deg at which gravity plus the largest
+    push stays inside 85 % of the spring's design range. A force source cannot be yielded from:
+    at the bench's 90 deg the shoulder's gravity (1.27 N m) plus its push would need 2.6 N m, past
+    the MX-64's 2.19 N m cap and the spring's stop."""
+    from ..config import SpringConfig
+
+    preset = ROBOTS["arm"]
+    model = RobotModel(preset.urdf)
+    tau0 = preset.default_tau0_nm[joint]
+    ks = preset.default_ks_nm_per_deg[joint] * 180.0 / math.pi
+    design = math.radians(SpringConfig().design_deflection_deg)
+    v = model.v_index[f"{joint}_spring"]
+    zero = model.q_from_dict({})
+    axis = model.frame_position(zero, f"{joint}_hub")
+    lever = float(np.linalg.norm(model.frame_position(zero, SINGLE_JOINT_TIP) - axis))
+    pushes = [r * tau0 for r in BENCH_PUSH_TORQUES_OVER_TAU0]
+    budget = FIXED_DEFLECTION_SHARE * ks * design - max(abs(t) for t in pushes)
+    reference = 0.0
+    for degrees in range(90, -1, -1):
+        q = model.q_from_dict({f"{joint}_motor": math.radians(degrees)})
+        if abs(float(model.gravity(q)[v])) <= budget:
+            reference = float(degrees)
+            break
+    return {
+        "scenario": {
+            "reference_deg": reference,
+            "push_force_n": [round(t / lever, 4) for t in pushes],
+        },
+        "controller": {
+            "compensation_gain_rad_per_s_per_nm": round(
+                FIXED_YIELD_SPEED_SHARE * 5.0 * BENCH_TAU0_NM / tau0, 4
+            )
+        },
+    }
+
+
 def no_defaults(joint: str) -> dict:
     return {}
 
