@@ -104,10 +104,6 @@ class ControllerConfig:
     recovery_time_constant_s: float = 0.5  # offset decays exp(-t/T) once |tau| <= tau0
     hysteresis_nm: float = 0.0  # leave compensation only below tau0 - hysteresis (0: off)
     min_dwell_s: float = 0.0  # minimum time in a mode before switching again (0: off)
-    # deflection guard (not in the paper): also yield when a spring passes this fraction of its
-    # design deflection, whatever the estimate (0: off); see sea_arm/controller.py. Below 1 it
-    # fires on the shoulder's own gravity and dynamics near horizontal (9.8 deg in the sine)
-    deflection_guard_fraction: float = 1.0
     gravity_feedforward: bool = True  # pre-deflect springs and servos by the Pinocchio gravity load
     velocity_feedforward: bool = True  # lead the goal by the servo's P-loop time constant
 
@@ -132,12 +128,6 @@ class ControllerConfig:
         for name in ("compensation_gain_rad_per_s_per_nm", "recovery_time_constant_s"):
             value = getattr(self, name)
             _check(value > 0, name, value, "must be > 0")
-        _check(
-            0 <= self.deflection_guard_fraction <= 1,
-            "deflection_guard_fraction",
-            self.deflection_guard_fraction,
-            "in [0, 1] (0: off)",
-        )
         _check(
             0 < self.max_speed_fraction <= 1,
             "max_speed_fraction",
@@ -229,6 +219,12 @@ class SpringConfig:
     # from FEA or a measurement): ks_nm_per_deg becomes its least-squares slope over the design
     # deflection range. "" = off.
     curve_csv: str = ""
+    # deflection guard (not in the paper): the hybrid controller also yields when the deflection,
+    # looked 40 ms ahead along its rate, passes this share of the design deflection (0: off).
+    # 85 %: a fast tug needs that margin for the servo to carry the motor away (hand tugs of
+    # 9-12 N took the elbow's spring to 11.6 deg with the guard at 100 %); presets.py sets the
+    # shoulder's
+    guard_fraction: float = 0.85
 
     def __post_init__(self):
         if self.design:
@@ -250,6 +246,12 @@ class SpringConfig:
             "damping_nm_s_per_rad",
             self.damping_nm_s_per_rad,
             "must be a finite number >= 0",
+        )
+        _check(
+            0.0 <= self.guard_fraction <= 1.0,
+            "guard_fraction",
+            self.guard_fraction,
+            "in [0, 1] (0: off)",
         )
         _check(
             self.hard_stop_deg >= self.design_deflection_deg,
@@ -475,7 +477,10 @@ def default_config(
     for name, tau0 in preset.default_tau0_nm.items():
         ks = preset.default_ks_nm_per_deg[name]
         damping = round(ks * 180.0 / math.pi * TPU_RETARDATION_TIME_S, 4)
-        springs[name] = SpringConfig(ks_nm_per_deg=ks, damping_nm_s_per_rad=damping, tau0_nm=tau0)
+        guard = preset.guard_fraction.get(name, SpringConfig.guard_fraction)
+        springs[name] = SpringConfig(
+            ks_nm_per_deg=ks, damping_nm_s_per_rad=damping, tau0_nm=tau0, guard_fraction=guard
+        )
     return Config(
         robot=robot,
         seed=seed,

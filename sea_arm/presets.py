@@ -7,7 +7,7 @@ al., "Design and experimental validation of a 3D-printed torsional SEA"), or a m
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 RPM = 2.0 * math.pi / 60.0  # [rad/s per rpm]
@@ -112,6 +112,8 @@ class RobotPreset:
     servo_models: dict[str, str]  # SEA name or rigid joint name -> Dynamixel model
     default_tau0_nm: dict[str, float]  # SEA name -> torque threshold [N m] (modelling choice)
     default_ks_nm_per_deg: dict[str, float]  # SEA name -> spring stiffness [N m/deg]
+    # SEA name -> deflection-guard share of the design deflection, where not SpringConfig's 85 %
+    guard_fraction: dict[str, float] = field(default_factory=dict)
 
 
 def _eq1_ks(model: str) -> float:
@@ -153,5 +155,9 @@ ROBOTS = {
         {"shoulder_pitch": 0.7, "elbow": 0.2},
         # Shoulder: eq. 1 for the MX-64 (0.7 x 2.19 N m / 10 deg); elbow: the paper's spring.
         {"shoulder_pitch": _eq1_ks("MX-64"), "elbow": PAPER_KS_NM_PER_DEG},
+        # The shoulder's eq.-1 spring holds the outstretched arm at 8.3 deg of its 10 (83 %,
+        # urdf/README.md): a guard at 85 % would yield to the arm's own weight (a single-joint
+        # sine then switched 56 times); its guard sits at the design deflection itself.
+        {"shoulder_pitch": 1.0},
     ),
 }

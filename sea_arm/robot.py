@@ -304,8 +304,9 @@ class SeaRobot:
                 hysteresis_nm=cfg.hysteresis_nm,
                 min_dwell_s=cfg.min_dwell_s,
                 guard_deflection_rad=(
-                    cfg.deflection_guard_fraction * self.springs[name].design_deflection_rad
-                    if is_sea and cfg.deflection_guard_fraction > 0
+                    self.config.springs[name].guard_fraction
+                    * self.springs[name].design_deflection_rad
+                    if is_sea and self.config.springs[name].guard_fraction > 0
                     else math.inf
                 ),
             )

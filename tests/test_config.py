@@ -110,3 +110,28 @@ def test_invalid_urdf_is_refused(tmp_path):
 def test_nan_is_rejected_everywhere_floats_are_read():
     with pytest.raises(ConfigError, match="finite"):
         merge(default_config("bench"), {"physics": {"gravity_m_per_s2": math.nan}})
+
+
+def test_population_ranges_are_keys_with_physical_bounds():
+    from sea_arm.population import RANGES
+    from sea_arm.runner import build_config
+
+    config = build_config("handshake", sets=["population.tug_magnitude_n=[0, 12]"])
+    assert config.population.tug_magnitude_n == (0.0, 12.0)
+    assert build_config("handshake").population.ranges() == RANGES
+    for bad in ("[5, 1]", "[0, 1000]", "[1]"):
+        with pytest.raises(ConfigError, match="population.tug_magnitude_n"):
+            build_config("handshake", sets=[f"population.tug_magnitude_n={bad}"])
+    with pytest.raises(ConfigError, match="population.tug_kind"):
+        build_config("handshake", sets=["population.tug_kind=spring"])
+    with pytest.raises(ConfigError, match="plant.ks_scale"):
+        build_config("handshake", sets=["plant.ks_scale=0"])
+
+
+def test_campaign_people_come_from_the_configured_ranges():
+    from sea_arm.campaign import draw_samples
+    from sea_arm.population import RANGES
+
+    wide = {**RANGES, "tug_magnitude_n": (10.0, 12.0)}
+    assert all(10.0 <= s.person.draws["tug_magnitude_n"] <= 12.0
+               for s in draw_samples(20, 3, ranges=wide))  # fmt: skip

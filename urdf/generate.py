@@ -141,9 +141,19 @@ ROT_Y = (math.pi / 2, 0, 0)  # a URDF cylinder is along z; this turns it along y
 ROT_X = (0, math.pi / 2, 0)
 
 
-def add_sea(urdf, name, parent, child, xyz, axis, limits_deg, servo, plain=False):
+# The arm's springs, designed with `sea-arm spring design` (urdf/README.md "Designed springs"):
+# their meshes [mm] drawn on the hubs, turned from the mesh's +z axis onto the joint's -y axis.
+SPRING_MESHES = {
+    "shoulder_pitch": "springs/shoulder/spring.stl",
+    "elbow": "springs/elbow/spring.stl",
+}
+MM = 0.001
+
+
+def add_sea(urdf, name, parent, child, xyz, axis, limits_deg, servo, plain=False, mesh=None):
     """SEA joint: ``name_motor`` -> ``name_hub`` -> ``name_spring`` -> ``child``; with ``plain``
-    one revolute joint ``name`` instead (the arm with its SEAs removed, for seaify's tests)."""
+    one revolute joint ``name`` instead (the arm with its SEAs removed, for seaify's tests).
+    ``mesh``: the spring's STL, drawn on the hub instead of a plain disc."""
     effort, velocity = STALL_12V[servo], NO_LOAD_12V[servo]
     if plain:
         urdf.joint(name, "revolute", parent, child, xyz, axis, (*limits_deg, effort, velocity))
@@ -155,7 +165,16 @@ def add_sea(urdf, name, parent, child, xyz, axis, limits_deg, servo, plain=False
         HUB_MASS,
         (0, 0, 0),
         disc_inertia(HUB_MASS, HUB_RADIUS, HUB_LENGTH, axis),
-        visuals=[(cylinder(0.035, 0.012), (0, 0, 0), ROT_Y, "tpu")],
+        visuals=[
+            (
+                f'<mesh filename="{mesh}" scale="{_vec((MM, MM, MM))}"/>'
+                if mesh
+                else cylinder(0.035, 0.012),
+                (0, 0, 0),
+                ROT_Y,
+                "tpu",
+            )
+        ],
     )
     urdf.joint(
         f"{name}_spring",
@@ -272,6 +291,7 @@ def arm(plain: bool = False) -> str:
         (-45, 170),
         "MX-64",
         plain=plain,
+        mesh=SPRING_MESHES["shoulder_pitch"],
     )
     # Shoulder bracket carrying the shoulder-roll MX-64 body (135 g) and a 30 g printed bracket.
     u.link(
@@ -341,6 +361,7 @@ def arm(plain: bool = False) -> str:
         (-5, 140),
         "MX-28",
         plain=plain,
+        mesh=SPRING_MESHES["elbow"],
     )
     # Forearm tube 0.18 m, 120 g printed.
     fore_len = 0.18

@@ -36,7 +36,7 @@
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="1.5708 0 0"/>
-      <geometry><cylinder radius="0.035" length="0.012"/></geometry>
+      <geometry><mesh filename="springs/shoulder/spring.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="tpu"/>
     </visual>
   </link>
@@ -154,7 +154,7 @@
     </inertial>
     <visual>
       <origin xyz="0 0 0" rpy="1.5708 0 0"/>
-      <geometry><cylinder radius="0.035" length="0.012"/></geometry>
+      <geometry><mesh filename="springs/elbow/spring.stl" scale="0.001 0.001 0.001"/></geometry>
       <material name="tpu"/>
     </visual>
   </link>

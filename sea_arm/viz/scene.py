@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+from pathlib import Path
 
 import meshcat
 import meshcat.geometry as g
@@ -110,7 +111,8 @@ def _origin(element) -> np.ndarray:
 
 
 def urdf_visuals(urdf_path) -> list[Visual]:
-    """The primitive visuals (box, cylinder, sphere) of every link, with their materials."""
+    """The primitive visuals (box, cylinder, sphere) and STL meshes of every link, with their
+    materials."""
     root = ET.parse(str(urdf_path)).getroot()
     colors = {}
     for material in root.findall("material"):
@@ -133,8 +135,15 @@ def urdf_visuals(urdf_path) -> list[Visual]:
                 origin = origin @ _rot_x(math.pi / 2)
             elif shape.tag == "sphere":
                 geometry = g.Sphere(float(shape.get("radius")))
+            elif shape.tag == "mesh" and shape.get("filename", "").lower().endswith(".stl"):
+                path = Path(urdf_path).parent / shape.get("filename")
+                if "://" in shape.get("filename") or not path.is_file():
+                    continue  # package:// and missing meshes are not drawn in the replay
+                geometry = g.StlMeshGeometry.from_file(str(path))
+                scale = [float(v) for v in shape.get("scale", "1 1 1").split()]
+                origin = origin @ np.diag([*scale, 1.0])
             else:
-                continue  # meshes are not drawn in the replay
+                continue  # other meshes are not drawn in the replay
             material = visual.find("material")
             color = colors.get(material.get("name"), 0xAAAAAA) if material is not None else 0xAAAAAA
             visuals.append(Visual(link.get("name"), geometry, origin, color))
