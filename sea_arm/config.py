@@ -219,8 +219,8 @@ class SpringConfig:
     # from FEA or a measurement): ks_nm_per_deg becomes its least-squares slope over the design
     # deflection range. "" = off.
     curve_csv: str = ""
-    # deflection guard (not in the paper): the hybrid controller also yields when the deflection,
-    # looked 40 ms ahead along its rate, passes this share of the design deflection (0: off).
+    # deflection guard (not in the paper): the hybrid controller also yields, at full speed, when
+    # the measured deflection passes this share of the design deflection (0: off).
     # 85 %: a fast tug needs that margin for the servo to carry the motor away (hand tugs of
     # 9-12 N took the elbow's spring to 11.6 deg with the guard at 100 %); presets.py sets the
     # shoulder's

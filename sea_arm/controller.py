@@ -17,9 +17,9 @@ state)``, testable without PyBullet. One instance per servo joint; on an SEA joi
 - the modified reference is kept inside the joint's limits (the bench's upper limit is 210 deg).
 - **deflection guard** (ours, not the paper's): the threshold bounds the *estimate* of the
   person's torque, not the spring's total deflection (gravity + person + dynamics). Whenever the
-  measured deflection, looked ``GUARD_LEAD_S`` ahead along its rate, passes
-  ``guard_deflection_rad`` (the design deflection by default), the controller compensates too,
-  at full speed in the direction of the deflection, so the spring stays inside its design range.
+  measured deflection passes ``guard_deflection_rad`` (85 % of the design deflection by
+  default), the controller compensates too, at full speed in the direction of the deflection, so
+  the spring stays inside its design range.
 
 Modes: ``sea-hybrid`` (all of the above), ``sea-pid`` (the same PID, never switching) and
 ``rigid`` (spring locked, PID on the servo-measured angle, no switching).
@@ -75,13 +75,6 @@ class HybridState(NamedTuple):
     last_error_rad: float = 0.0
     compensating: bool = False
     time_in_mode_s: float = 0.0
-    last_deflection_rad: float = 0.0  # the spring deflection of the last period
-
-
-# The deflection guard looks this far ahead along the measured deflection rate, which it ignores
-# below a floor of two 0.3 deg encoder counts per 10 ms period (quantisation noise) [s, rad/s].
-GUARD_LEAD_S = 0.04
-GUARD_RATE_FLOOR_RAD_S = math.radians(60.0)
 
 
 class HybridInputs(NamedTuple):
@@ -118,10 +111,7 @@ def hybrid_step(
     tau = u.tau_interaction_nm
     compensating = s.compensating
     deflection = u.spring_deflection_rad
-    rate = (deflection - s.last_deflection_rad) / dt
-    growing = abs(rate) > GUARD_RATE_FLOOR_RAD_S and rate * deflection > 0.0
-    lead = rate * GUARD_LEAD_S if growing else 0.0
-    guarding = p.mode == "sea-hybrid" and abs(deflection + lead) > p.guard_deflection_rad
+    guarding = p.mode == "sea-hybrid" and abs(deflection) > p.guard_deflection_rad
     if p.mode == "sea-hybrid" and s.time_in_mode_s >= p.min_dwell_s:
         if not compensating and (abs(tau) > p.tau0_nm or guarding):
             compensating = True
@@ -136,7 +126,7 @@ def hybrid_step(
         excess = tau - math.copysign(p.tau0_nm, tau) if abs(tau) > p.tau0_nm else 0.0
         speed = _clip(p.compensation_gain * excess, -p.max_rate_rad_s, p.max_rate_rad_s)
         if guarding:  # yield at full speed in the direction of the deflection
-            speed = math.copysign(p.max_rate_rad_s, deflection + lead)
+            speed = math.copysign(p.max_rate_rad_s, deflection)
         offset += speed * dt
     elif offset != 0.0:
         step = offset * (1.0 - math.exp(-dt / p.recovery_time_constant_s))
@@ -161,5 +151,4 @@ def hybrid_step(
         last_error = error
     goal = reference_modified + u.feedforward_rad + correction
     command = HybridCommand(goal, reference_modified, compensating)
-    state = HybridState(offset, integral, last_error, compensating, time_in_mode, deflection)
-    return command, state
+    return command, HybridState(offset, integral, last_error, compensating, time_in_mode)

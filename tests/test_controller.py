@@ -131,13 +131,13 @@ def test_bad_threshold_is_refused(tau0):
 
 def test_the_deflection_guard_yields_before_the_design_deflection():
     """Nobody pushing (estimate 0) but the spring 9.5 deg deflected past a 9 deg guard: the
-    reference moves with the deflection; inside the guard nothing happens."""
+    reference moves with the deflection, at full speed; inside the guard nothing happens."""
     guarded = HybridParams(tau0_nm=0.2, lower_rad=-3.0, upper_rad=3.0,
                            spring_stiffness_nm_per_rad=3.78,
                            guard_deflection_rad=math.radians(9.0))  # fmt: skip
     inputs = HybridInputs(0.0, 0.0, 0.0, 0.0, 0.0, math.radians(9.5))
     command, state = hybrid_step(guarded, HybridState(), inputs, DT)
-    assert command.compensating and state.offset_rad > 0.0
+    assert command.compensating and state.offset_rad == pytest.approx(guarded.max_rate_rad_s * DT)
     inside = inputs._replace(spring_deflection_rad=math.radians(8.5))
     command, state = hybrid_step(guarded, HybridState(), inside, DT)
     assert not command.compensating and state.offset_rad == 0.0

@@ -60,8 +60,12 @@ def test_load_test_finds_the_joints_servo_limit(runs, joint):
 
 @pytest.mark.parametrize("joint", SEAS)
 def test_sine_does_not_switch_and_disturbed_respects_the_upper_limit(runs, joint):
-    _, sine = runs[(joint, "bench-sine")]
-    assert sine["switch_count"] == 0
+    config, sine = runs[(joint, "bench-sine")]
+    # the estimate never reaches tau0; the shoulder, carrying the outstretched arm at 9.8 deg of
+    # its 10, may meet its deflection guard once at the top of a swing
+    assert sine["max_abs_tau_interaction_nm"] < config.springs[joint].tau0_nm
+    assert sine["switch_count"] <= (1 if joint == "shoulder_pitch" else 0)
+    assert sine["peak_spring_deflection_deg"] < config.springs[joint].design_deflection_deg
     config, disturbed = runs[(joint, "bench-sine-disturbed")]
     assert disturbed["switch_count"] >= 1
     assert disturbed["ref_mod_max_deg"] <= disturbed["upper_limit_deg"] + 1e-6

@@ -97,7 +97,8 @@ def sine_disturbed_defaults(joint: str) -> dict:
 
 BENCH_PUSH_TORQUES_OVER_TAU0 = (0.45, -0.45, 1.875, -1.875)  # bench-fixed: 0.09, 0.375 N m / 0.2
 BENCH_TAU0_NM = 0.2
-FIXED_DEFLECTION_SHARE = 0.85  # gravity + the largest push within this share of the design range
+FIXED_DEFLECTION_SHARE = 0.8  # gravity + the largest push within this share of the design range
+# (below the springs' 85 % deflection guard)
 # the arm's joints yield at half the bench's speed per tau0 of excess: hanging, the shoulder has
 # only 45 deg of range below it, and the bench's push yields it 50 deg
 FIXED_YIELD_SPEED_SHARE = 0.5
@@ -106,9 +107,10 @@ FIXED_YIELD_SPEED_SHARE = 0.5
 def fixed_defaults(joint: str) -> dict:
     """bench-fixed on an arm joint as on the bench, relative to the joint: the pushes are the
     bench's in units of the joint's tau0 (at the palm's lever), the compensation gain scales by
-    the bench's tau0 over the joint's (the same excess in units of tau0 moves the reference at the
-    same speed), and the held angle is the highest up to 90 deg at which gravity plus the largest
-    push stays inside 85 % of the spring's design range. A force source cannot be yielded from:
+    the bench's tau0 over the joint's, halved (an excess in units of tau0 moves the reference at
+    half the bench's speed), and the held angle is the highest up to 90 deg at which gravity plus
+    the largest push stays inside 80 % of the spring's design range (under its deflection guard).
+    A force source cannot be yielded from:
     at the bench's 90 deg the shoulder's gravity (1.27 N m) plus its push would need 2.6 N m, past
     the MX-64's 2.19 N m cap and the spring's stop."""
     from ..config import SpringConfig
