@@ -109,8 +109,8 @@ class TipPush(ExternalLoad):
 
     def _hand_force(self, sim: Simulation, time_s: float, lever_m: float) -> float:
         robot = sim.robot
-        sea = next(s for s in robot.model.seas if s.name == self.arm_joint)
-        indices = robot.joint_map.indices([sea.motor, sea.spring])
+        sea = robot.model.servo_joints[self.arm_joint]  # the SEA's motor joint
+        indices = robot.joint_map.indices([sea, f"{self.arm_joint}_spring"])
         states = pb.getJointStates(sim.body_id, indices, physicsClientId=sim.client_id)
         angle = states[0][0] + states[1][0]
         rate = states[0][1] + states[1][1]
