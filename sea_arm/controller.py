@@ -19,7 +19,10 @@ state)``, testable without PyBullet. One instance per servo joint; on an SEA joi
   person's torque, not the spring's total deflection (gravity + person + dynamics). Whenever the
   measured deflection passes ``guard_deflection_rad`` (85 % of the design deflection by
   default), the controller compensates too, at full speed in the direction of the deflection, so
-  the spring stays inside its design range.
+  the spring stays inside its design range: the goal leads the measured motor angle by the
+  error at which the servo reaches its torque cap (``guard_lead_rad``), so the servo yields at its own top speed rather
+  than lagging a ramp by its P-loop time constant (68 ms for an MX-28 at P = 32), and the
+  modified reference follows the motor, so the servo holds where it got to when the guard ends.
 
 Modes: ``sea-hybrid`` (all of the above), ``sea-pid`` (the same PID, never switching) and
 ``rigid`` (spring locked, PID on the servo-measured angle, no switching).
@@ -59,6 +62,15 @@ class HybridParams:
     # deflection guard (not in the paper): yield whenever the measured spring deflection exceeds
     # this, whatever the estimate says [rad]; inf: off
     guard_deflection_rad: float = math.inf
+    # while guarding, the goal leads the measured motor angle by this much in the direction of the
+    # deflection (the error at which the servo's P loop reaches its torque cap at rest: it yields
+    # with all the torque it has instead of lagging a rate-limited ramp by its P-loop time
+    # constant), and the modified reference follows the motor
+    # so the servo holds where it got to when the guard lets go [rad]; 0: ramp at max_rate_rad_s
+    guard_lead_rad: float = 0.0
+    # the guard lets go once the deflection is back under this [rad] (hysteresis; default: the
+    # guard level itself)
+    guard_release_rad: float | None = None
 
     def __post_init__(self):
         if not (self.tau0_nm > 0.0 and math.isfinite(self.tau0_nm)):
@@ -75,6 +87,7 @@ class HybridState(NamedTuple):
     last_error_rad: float = 0.0
     compensating: bool = False
     time_in_mode_s: float = 0.0
+    guarding: bool = False  # the deflection guard is on
 
 
 class HybridInputs(NamedTuple):
@@ -111,7 +124,10 @@ def hybrid_step(
     tau = u.tau_interaction_nm
     compensating = s.compensating
     deflection = u.spring_deflection_rad
-    guarding = p.mode == "sea-hybrid" and abs(deflection) > p.guard_deflection_rad
+    release = p.guard_deflection_rad if p.guard_release_rad is None else p.guard_release_rad
+    guarding = p.mode == "sea-hybrid" and abs(deflection) > (
+        release if s.guarding else p.guard_deflection_rad
+    )
     if p.mode == "sea-hybrid" and s.time_in_mode_s >= p.min_dwell_s:
         if not compensating and (abs(tau) > p.tau0_nm or guarding):
             compensating = True
@@ -136,6 +152,16 @@ def hybrid_step(
     offset = reference_modified - u.reference_rad
 
     integral, last_error = s.integral_rad_s, s.last_error_rad
+    if guarding and p.guard_lead_rad > 0.0:
+        motor = u.arm_angle_rad - deflection
+        reference_modified = _clip(
+            motor - u.feedforward_rad - p.ki_per_s * integral, p.lower_rad, p.upper_rad
+        )
+        offset = reference_modified - u.reference_rad
+        goal = motor + math.copysign(p.guard_lead_rad, deflection)
+        command = HybridCommand(goal, reference_modified, compensating)
+        state = HybridState(offset, integral, last_error, compensating, time_in_mode, True)
+        return command, state
     if compensating:
         correction = p.ki_per_s * integral  # frozen
     else:
@@ -151,4 +177,4 @@ def hybrid_step(
         last_error = error
     goal = reference_modified + u.feedforward_rad + correction
     command = HybridCommand(goal, reference_modified, compensating)
-    return command, HybridState(offset, integral, last_error, compensating, time_in_mode)
+    return command, HybridState(offset, integral, last_error, compensating, time_in_mode, guarding)

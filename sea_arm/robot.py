@@ -35,6 +35,8 @@ from .servo import DynamixelServo
 from .spring import SpringModel, TabulatedSpringModel
 
 SPRING_LIMIT_OPEN_RAD = math.pi / 2  # the springs' PyBullet limits, far past any hard stop
+# the deflection guard lets go this fraction of the design deflection below where it engaged
+GUARD_HYSTERESIS = 0.15
 SATURATION_FRACTION = 0.999  # a servo torque this close to its Torque Limit cap is saturated
 LOCK_FORCE_NM = 1.0e3  # maximum torque of the constraint that locks a spring in rigid mode [N m]
 EQUILIBRIUM_ITERATIONS = 30  # fixed-point iterations for the springs' gravity deflection, cold
@@ -308,6 +310,13 @@ class SeaRobot:
                     * self.springs[name].design_deflection_rad
                     if is_sea and self.config.springs[name].guard_fraction > 0
                     else math.inf
+                ),
+                guard_lead_rad=servo.cap_error_rad,
+                guard_release_rad=(
+                    max(self.config.springs[name].guard_fraction - GUARD_HYSTERESIS, 0.0)
+                    * self.springs[name].design_deflection_rad
+                    if is_sea
+                    else None
                 ),
             )
         self.controller_states = {name: HybridState() for name in self.servo_names}

@@ -36,6 +36,7 @@ class DynamixelServo:
     __slots__ = (
         "model",
         "stall_torque_nm",
+        "cap_error_rad",
         "no_load_speed_rad_s",
         "max_torque_nm",
         "kp",
@@ -75,6 +76,10 @@ class DynamixelServo:
         self.stiffness_nm_per_rad = self.stall_torque_nm * duty_per_rad
         # first-order time constant of the unloaded P loop, 1 / (omega_0 K_p') [s]
         self.time_constant_s = 1.0 / (self.no_load_speed_rad_s * duty_per_rad)
+        # the position error at which the P loop reaches the Torque Limit cap at rest [rad]
+        self.cap_error_rad = (
+            self.max_torque_nm / self.stiffness_nm_per_rad if duty_per_rad > 0 else 0.0
+        )
 
     def to_ticks(self, angle_rad: float) -> float:
         ticks = angle_rad * TICKS_PER_RAD

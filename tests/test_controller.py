@@ -143,3 +143,30 @@ def test_the_deflection_guard_yields_before_the_design_deflection():
     assert not command.compensating and state.offset_rad == 0.0
     negative = inputs._replace(spring_deflection_rad=-math.radians(9.5))
     assert hybrid_step(guarded, HybridState(), negative, DT)[1].offset_rad < 0.0
+
+
+def test_the_guard_drives_the_servo_from_its_measured_angle_and_lets_go_with_hysteresis():
+    """With a lead, the guard's goal is the measured motor angle plus the lead in the direction
+    of the deflection (the servo yields with its full torque), the modified reference follows the
+    motor, and the guard stays on until the deflection is back under the release level."""
+    guarded = HybridParams(tau0_nm=0.2, lower_rad=-3.0, upper_rad=3.0,
+                           spring_stiffness_nm_per_rad=3.78,
+                           guard_deflection_rad=math.radians(9.0),
+                           guard_lead_rad=math.radians(8.0),
+                           guard_release_rad=math.radians(7.0))  # fmt: skip
+    deflection, motor = -math.radians(9.5), 0.5
+    inputs = HybridInputs(0.6, 0.0, motor + deflection, 0.0, 0.1, deflection)
+    command, state = hybrid_step(guarded, HybridState(), inputs, DT)
+    assert state.guarding and command.compensating
+    assert command.goal_rad == pytest.approx(motor - math.radians(8.0))
+    assert command.reference_modified_rad == pytest.approx(motor - 0.1)
+    between = inputs._replace(spring_deflection_rad=-math.radians(8.0))
+    command, held = hybrid_step(guarded, state, between, DT)
+    assert held.guarding  # 8 deg: under the guard level, above the release
+    assert not hybrid_step(guarded, HybridState(), between, DT)[1].guarding  # not yet engaged
+    released = inputs._replace(spring_deflection_rad=-math.radians(6.5))
+    command, state = hybrid_step(guarded, held, released, DT)
+    assert not state.guarding
+    # once released, the lead is gone: the goal is the modified reference, the feedforward and
+    # the PID's small correction
+    assert abs(command.goal_rad - (command.reference_modified_rad + 0.1)) < math.radians(1.0)
