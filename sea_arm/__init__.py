@@ -10,17 +10,21 @@ The public API, by what it is for:
 - errors: :class:`SeaArmError` (base), :class:`ConfigError`, :class:`ModelError`.
 """
 
-from .attach import attach
-from .controller import HybridInputs, HybridParams, HybridState, hybrid_step
-from .errors import ConfigError, ModelError, SeaArmError
-from .estimator import InteractionEstimator
-from .model import RobotModel
-from .robot import SeaRobot
-from .runner import build_config, run_scenario
-from .seaify import seaify
-from .servo import DynamixelServo
-from .simulation import Simulation
-from .spring import SpringModel
+from ._quiet import import_pybullet_quietly
+
+import_pybullet_quietly()
+
+from .attach import attach  # noqa: E402
+from .controller import HybridInputs, HybridParams, HybridState, hybrid_step  # noqa: E402
+from .errors import ConfigError, ModelError, SeaArmError  # noqa: E402
+from .estimator import InteractionEstimator  # noqa: E402
+from .model import RobotModel  # noqa: E402
+from .robot import SeaRobot  # noqa: E402
+from .runner import build_config, run_scenario  # noqa: E402
+from .seaify import seaify  # noqa: E402
+from .servo import DynamixelServo  # noqa: E402
+from .simulation import Simulation  # noqa: E402
+from .spring import SpringModel  # noqa: E402
 
 __all__ = [
     "ConfigError",

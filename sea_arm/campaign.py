@@ -14,8 +14,12 @@ Dask distributed cluster, ``--scheduler tcp://HOST:PORT``; ``pip install 'sea-ar
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import json
 import os
+import shlex
+import signal
 import time
 import traceback
 from collections.abc import Callable, Iterable
@@ -25,7 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from .config import CONTROLLER_MODES, Config, merge
-from .errors import ConfigError
+from .errors import ConfigError, SeaArmError
+from .outputs import check_out_folder, refuse_link, write_atomic
 from .population import RANGES, Person, peak_servo_load, verdict
 from .runner import _jsonable
 
@@ -193,23 +198,87 @@ def run_sample(scenario: str, sets: tuple[str, ...], sample: Sample) -> dict:
     return _jsonable(row)
 
 
+def _valid_row(row, samples: int | None = None) -> bool:
+    """A row as :func:`run_sample` writes it, for a sample of this campaign."""
+    return (
+        isinstance(row, dict)
+        and isinstance(row.get("index"), int)
+        and row["index"] >= 0
+        and (samples is None or row["index"] < samples)
+        and isinstance(row.get("params"), dict)
+        and isinstance(row.get("failures"), list)
+        and "ok" in row
+        and (row.get("error") is not None or isinstance(row.get("metrics"), dict))
+    )
+
+
 def read_rows(path: Path) -> dict[int, dict]:
-    """Finished rows by sample index; a line cut by a kill is ignored (that sample reruns)."""
+    """Finished rows by sample index; a line that is not a whole, valid row (cut by a kill or a
+    full disk) is ignored, so that sample reruns."""
     rows = {}
     if path.exists():
-        for line in path.read_text().splitlines():
+        for line in path.read_bytes().split(b"\n"):
             try:
                 row = json.loads(line)
-            except json.JSONDecodeError:
+            except (json.JSONDecodeError, UnicodeDecodeError):
                 continue
-            rows[row["index"]] = row
+            if _valid_row(row):
+                rows[row["index"]] = row
     return rows
 
 
-def _append(handle, row: dict) -> None:
-    handle.write(json.dumps(row, sort_keys=True) + "\n")
-    handle.flush()
-    os.fsync(handle.fileno())
+def repair_rows(path: Path) -> list[bytes]:
+    """Make ``path`` hold whole, valid, distinct rows only, each ending in a newline: torn or
+    invalid lines (a kill mid-write, a full disk, a concurrent writer) and duplicates are moved
+    to ``rows.rejected.jsonl`` beside it, and the file is rewritten atomically. Returns the
+    lines set aside."""
+    if not path.exists():
+        return []
+    raw = path.read_bytes()
+    kept, rejected, seen = [], [], set()
+    lines = raw.split(b"\n")
+    for number, line in enumerate(lines):
+        if not line.strip():
+            continue
+        last = number == len(lines) - 1  # no newline after it: cut, even if it parses
+        try:
+            row = json.loads(line)
+        except (json.JSONDecodeError, UnicodeDecodeError):
+            row = None
+        if last or not _valid_row(row) or row["index"] in seen:
+            rejected.append(line)
+            continue
+        seen.add(row["index"])
+        kept.append(line)
+    if rejected:
+        aside = path.with_name("rows.rejected.jsonl")
+        refuse_link(aside, "--out")
+        with open(aside, "ab") as handle:
+            handle.write(b"".join(line + b"\n" for line in rejected))
+        write_atomic(path, b"".join(line + b"\n" for line in kept))
+    return rejected
+
+
+class CampaignStoppedError(SeaArmError):
+    """The campaign cannot go on (disk full, scheduler lost); every finished row is kept."""
+
+
+def _append(fd: int, row: dict) -> None:
+    """Append one row whole or not at all (a failed write is cut back to the last whole row)."""
+    data = (json.dumps(row, sort_keys=True) + "\n").encode()
+    size = os.lseek(fd, 0, os.SEEK_END)
+    try:
+        written = os.write(fd, data)
+        while written < len(data):
+            written += os.write(fd, data[written:])
+        os.fsync(fd)
+    except OSError as err:
+        with contextlib.suppress(OSError):
+            os.ftruncate(fd, size)
+        raise CampaignStoppedError(
+            f"cannot write rows.jsonl ({err.strerror}); every finished row is kept: free space "
+            "and run the same command again to resume"
+        ) from None
 
 
 def run_campaign(
@@ -223,8 +292,10 @@ def run_campaign(
     vary: Iterable[str] = (),
     sets: Iterable[str] = (),
     progress: Callable[[int, int], None] | None = None,
+    tls: dict | None = None,
 ) -> dict:
-    """Run (or resume) a campaign; returns its summary (also written to ``DIR/summary.json``)."""
+    """Run (or resume) a campaign; returns its summary (also written to ``DIR/summary.json``).
+    ``tls``: ``ca_file``, ``cert``, ``key`` (PEM paths) for a ``tls://`` Dask scheduler."""
     if scenario not in SCENARIOS:
         raise ConfigError("scenario", scenario, f"a campaign scenario: {', '.join(SCENARIOS)}")
     if samples < 1:
@@ -234,7 +305,11 @@ def run_campaign(
     if backend not in ("local", "dask"):
         raise ConfigError("--backend", backend, "local or dask")
     if backend == "dask" and not scheduler:
-        raise ConfigError("--scheduler", scheduler, "a Dask scheduler address, tcp://HOST:PORT")
+        raise ConfigError(
+            "--scheduler", scheduler, "a Dask scheduler address, tls://HOST:PORT or tcp://HOST:PORT"
+        )
+    if backend == "dask" and scheduler:
+        _security(scheduler, tls)  # the certificates, checked before any work
     workers = workers if workers is not None else (os.cpu_count() or 1)
     if workers < 1:
         raise ConfigError("--workers", workers, "an integer >= 1")
@@ -244,7 +319,8 @@ def run_campaign(
     base = build_config(scenario, sets=list(sets))  # validate before any work
     all_samples = draw_samples(samples, seed, vary, base.population.ranges())
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    check_out_folder(out)
+    out.mkdir(exist_ok=True)
     manifest = {
         "scenario": scenario,
         "samples": samples,
@@ -252,79 +328,284 @@ def run_campaign(
         "vary": list(vary),
         "sets": list(sets),
     }
-    manifest_path = out / "campaign.json"
-    if manifest_path.exists():
-        previous = json.loads(manifest_path.read_text())
-        if {k: previous.get(k) for k in ("scenario", "seed", "vary", "sets")} != {
-            k: manifest[k] for k in ("scenario", "seed", "vary", "sets")
-        }:
-            raise ConfigError(
-                "--out",
-                str(out),
-                "a new folder, or the same campaign's (seed, "
-                "scenario, --vary and --set must match to resume)",
-            )
-    manifest_path.write_text(json.dumps(manifest, indent=2) + "\n")
     rows_path = out / "rows.jsonl"
-    done = read_rows(rows_path)
-    todo = [s for s in all_samples if s.index not in done]
-    started = time.perf_counter()
-    with rows_path.open("a") as handle:
-        if backend == "local":
-            _run_local(scenario, sets, todo, workers, handle, progress, len(done), samples)
-        else:
-            _run_dask(scenario, sets, todo, scheduler, handle, progress, len(done), samples)
-    elapsed = time.perf_counter() - started
-    rows = read_rows(rows_path)
-    summary = summarise(rows, scenario, sets, out, seed, samples)
-    summary.update(
-        {
-            "computed_now": len(todo),
-            "wall_time_s": round(elapsed, 2),
-            "runs_per_minute": round(60 * len(todo) / elapsed, 1) if todo else None,
-            "backend": backend,
-            "workers": workers,
-        }
-    )
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    for path in (rows_path, out / "campaign.json", out / "summary.json", out / "envelope.png"):
+        refuse_link(path, "--out")
+    with _lock(out):
+        _check_manifest(out, manifest, rows_path)
+        write_atomic(out / "campaign.json", json.dumps(manifest, indent=2) + "\n")
+        repair_rows(rows_path)
+        done = read_rows(rows_path)
+        todo = [s for s in all_samples if s.index not in done]
+        started = time.perf_counter()
+        fd = os.open(rows_path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+        _PARENT_FDS.add(fd)
+        try:
+            if backend == "local":
+                _run_local(scenario, sets, todo, workers, fd, progress, len(done), samples)
+            else:
+                _run_dask(scenario, sets, todo, scheduler, tls, fd, progress, len(done), samples)
+        finally:
+            _PARENT_FDS.discard(fd)
+            os.close(fd)
+        elapsed = time.perf_counter() - started
+        rows = read_rows(rows_path)
+        summary = summarise(rows, scenario, sets, out, seed, samples)
+        summary.update(
+            {
+                "computed_now": len(todo),
+                "wall_time_s": round(elapsed, 2),
+                "runs_per_minute": round(60 * len(todo) / elapsed, 1) if todo else None,
+                "backend": backend,
+                "workers": workers,
+            }
+        )
+        write_atomic(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     return summary
 
 
-def _run_local(scenario, sets, todo, workers, handle, progress, already, total):
+@contextlib.contextmanager
+def _lock(out: Path):
+    """One writer per campaign folder: an exclusive ``flock`` on ``DIR/.lock`` (released by the
+    kernel however the holder ends), holding the holder's PID."""
+    path = out / ".lock"
+    refuse_link(path, "--out")
+    fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW, 0o644)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 64, 0).decode(errors="replace").strip() or "another process"
+            raise ConfigError(
+                "--out", str(out), f"a folder no other campaign is writing (held by PID {holder})"
+            ) from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        _PARENT_FDS.add(fd)
+        yield
+    finally:
+        _PARENT_FDS.discard(fd)
+        os.close(fd)
+
+
+def _check_manifest(out: Path, manifest: dict, rows_path: Path) -> None:
+    """Refuse to mix campaigns: the folder's ``campaign.json`` must name the same population
+    (scenario, seed, --vary, --set); more samples extend it, fewer are refused; rows without a
+    manifest are refused."""
+    path = out / "campaign.json"
+    if not path.exists():
+        if rows_path.exists() and rows_path.stat().st_size > 0:
+            raise ConfigError(
+                "--out", str(out), "a new folder, or a campaign's (rows.jsonl is there but "
+                "campaign.json is not: whose rows are these?)"
+            )  # fmt: skip
+        return
+    try:
+        previous = json.loads(path.read_text())
+        if not isinstance(previous, dict):
+            raise ValueError("not a table")
+    except (ValueError, UnicodeDecodeError) as err:
+        raise ConfigError(
+            "--out", str(out), f"a campaign folder with a readable campaign.json ({err})"
+        ) from None
+    keys = ("scenario", "seed", "vary", "sets")
+    if {k: previous.get(k) for k in keys} != {k: manifest[k] for k in keys}:
+        was = ", ".join(f"{k}={previous.get(k)!r}" for k in keys)
+        raise ConfigError(
+            "--out",
+            str(out),
+            f"a new folder, or the same campaign's ({was}; scenario, seed, --vary and --set must "
+            "match to resume)",
+        )
+    had = previous.get("samples")
+    if isinstance(had, int) and manifest["samples"] < had:
+        raise ConfigError(
+            "--samples",
+            manifest["samples"],
+            f">= {had}, the size of the campaign in {out} (extending is fine, shrinking is not)",
+        )
+
+
+CRASH_RETRIES = 2  # a sample whose worker process dies is run again alone this many times
+DASK_CONNECT_TIMEOUT_S = 20.0  # a scheduler that does not answer this soon is unreachable [s]
+
+
+_PARENT_FDS: set[int] = set()  # the campaign's lock and rows files, closed in forked workers
+
+
+def _worker_init() -> None:
+    """In each pool worker: the parent's lock and rows files are closed (the lock is the parent's
+    alone), Ctrl-C is the parent's to handle (it stops the pool), and the worker dies with its
+    parent however the parent dies (Linux ``PR_SET_PDEATHSIG``)."""
+    for fd in _PARENT_FDS:
+        with contextlib.suppress(OSError):
+            os.close(fd)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    with contextlib.suppress(Exception):
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+        if os.getppid() == 1:  # the parent died before prctl took effect
+            os._exit(1)
+
+
+def _crash_row(sample: Sample, attempts: int) -> dict:
+    return _jsonable(
+        {
+            "index": sample.index,
+            "params": sample.params(),
+            "ok": False,
+            "failures": ["error"],
+            "metrics": None,
+            "error": f"worker process died running this sample ({attempts} attempts)",
+            "wall_s": 0.0,
+        }
+    )
+
+
+def _stop_pool(pool) -> None:
+    """Stop a process pool now: cancel what is queued, kill the workers."""
+    processes = list(getattr(pool, "_processes", {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for process in processes:
+        with contextlib.suppress(Exception):
+            process.kill()
+    for process in processes:
+        with contextlib.suppress(Exception):
+            process.join(timeout=1.0)
+
+
+def _pool_sample(marks: str, scenario: str, sets: tuple[str, ...], sample: Sample) -> dict:
+    """:func:`run_sample` in a pool worker, leaving a mark while it runs: if the worker dies,
+    the marks left say which samples were running."""
+    mark = Path(marks) / str(sample.index)
+    mark.touch()
+    row = run_sample(scenario, sets, sample)
+    mark.unlink()
+    return row
+
+
+def _run_local(scenario, sets, todo, workers, fd, progress, already, total):
+    def record(row):
+        nonlocal already
+        _append(fd, row)
+        already += 1
+        if progress:
+            progress(already, total)
+
     if workers == 1:
         for sample in todo:
-            _append(handle, run_sample(scenario, sets, sample))
-            already += 1
-            if progress:
-                progress(already, total)
+            record(run_sample(scenario, sets, sample))
         return
     import multiprocessing
+    import tempfile
     from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
 
     context = multiprocessing.get_context("fork")
-    with ProcessPoolExecutor(workers, mp_context=context) as pool:
-        futures = [pool.submit(run_sample, scenario, sets, s) for s in todo]
-        for future in as_completed(futures):
-            _append(handle, future.result())
-            already += 1
-            if progress:
-                progress(already, total)
+    pending = {s.index: s for s in todo}
+    crashes: dict[int, int] = {}
+    broken_pools = 0
+    with tempfile.TemporaryDirectory(prefix="sea-arm-running-") as marks:
+        while pending:
+            # a sample that was running when a worker died goes alone, until it passes or has
+            # crashed its worker CRASH_RETRIES + 1 times (then it is an error row)
+            suspects = [s for s in pending.values() if crashes.get(s.index)]
+            batch = suspects[:1] if suspects else list(pending.values())
+            pool = ProcessPoolExecutor(
+                1 if suspects else workers, mp_context=context, initializer=_worker_init
+            )
+            try:
+                futures = {pool.submit(_pool_sample, marks, scenario, sets, s): s for s in batch}
+                for future in as_completed(futures):
+                    row = future.result()
+                    del pending[futures[future].index]
+                    record(row)
+            except BrokenProcessPool:
+                running = list(Path(marks).iterdir())
+                if not running:  # died outside any sample (start-up, memory): not a sample's
+                    broken_pools += 1
+                    if broken_pools > CRASH_RETRIES:
+                        raise CampaignStoppedError(
+                            "the worker processes keep dying outside any sample; every finished "
+                            "row is kept: try --workers 1, then run the same command to resume"
+                        ) from None
+                for mark in running:
+                    index = int(mark.name)
+                    mark.unlink()
+                    if index not in pending:
+                        continue
+                    crashes[index] = crashes.get(index, 0) + 1
+                    if crashes[index] > CRASH_RETRIES:
+                        record(_crash_row(pending.pop(index), crashes[index]))
+            except BaseException:  # Ctrl-C, SIGTERM, a full disk: stop now, keep the rows
+                _stop_pool(pool)
+                raise
+            finally:
+                pool.shutdown(wait=False, cancel_futures=True)
 
 
-def _run_dask(scenario, sets, todo, scheduler, handle, progress, already, total):
+def _security(scheduler: str, tls: dict | None) -> dict:
+    """``Client`` keyword arguments: a ``tls://`` scheduler needs the CA and this client's
+    certificate and key (distributed's :class:`~distributed.security.Security`)."""
+    tls = {k: v for k, v in (tls or {}).items() if v}
+    if not scheduler.startswith("tls://"):
+        if tls:
+            raise ConfigError("--scheduler", scheduler, "a tls://HOST:PORT address with --tls-*")
+        return {}
+    missing = [k for k in ("ca_file", "cert", "key") if k not in tls]
+    if missing:
+        raise ConfigError(
+            "--scheduler", scheduler, "with --tls-ca-file, --tls-cert and --tls-key "
+            f"(missing: {', '.join('--tls-' + m.replace('_', '-') for m in missing)})"
+        )  # fmt: skip
+    for name, path in tls.items():
+        if not Path(path).is_file():
+            raise ConfigError(f"--tls-{name.replace('_', '-')}", path, "an existing PEM file")
+    from distributed.security import Security
+
+    security = Security(
+        tls_ca_file=tls["ca_file"],
+        tls_client_cert=tls["cert"],
+        tls_client_key=tls["key"],
+        require_encryption=True,
+    )
+    return {"security": security}
+
+
+def _run_dask(scenario, sets, todo, scheduler, tls, fd, progress, already, total):
     try:
         from dask.distributed import Client, as_completed
     except ImportError:
         raise ConfigError("--backend", "dask", "pip install 'sea-arm[dask]' first") from None
-    with Client(scheduler, timeout="20s") as client:
+    try:
+        client = Client(scheduler, timeout=DASK_CONNECT_TIMEOUT_S, **_security(scheduler, tls))
+    except (OSError, TimeoutError) as err:
+        raise CampaignStoppedError(
+            f"cannot reach the Dask scheduler at {scheduler} ({type(err).__name__}); every "
+            "finished row is kept: start the scheduler and run the same command again"
+        ) from None
+    try:
         futures = client.map(
             run_sample, [scenario] * len(todo), [sets] * len(todo), todo, pure=False
         )
         for future in as_completed(futures):
-            _append(handle, future.result())
+            _append(fd, future.result())
             already += 1
             if progress:
                 progress(already, total)
+    except CampaignStoppedError:
+        raise
+    except Exception as err:  # scheduler lost, futures cancelled, worker gone for good
+        raise CampaignStoppedError(
+            f"the Dask scheduler at {scheduler} was lost ({type(err).__name__}); every finished "
+            "row is kept: run the same command again to resume"
+        ) from None
+    finally:
+        with contextlib.suppress(Exception):
+            client.close(timeout=2)
 
 
 def summarise(rows: dict[int, dict], scenario, sets, out: Path, seed, samples) -> dict:
@@ -386,9 +667,12 @@ def _replay_command(scenario, sets, row, out: Path) -> str:
 
     stem = f"sample_{row['index']}"
     path = out / "worst" / f"{stem}.toml"
+    refuse_link(path.parent, "--out")
     path.parent.mkdir(exist_ok=True)
-    path.write_text(tomli_w.dumps(to_dict(config)))
-    return f"sea-arm run {scenario} --config {path} --out {out / 'worst' / stem}"
+    write_atomic(path, tomli_w.dumps(to_dict(config)))
+    return shlex.join(
+        ["sea-arm", "run", scenario, "--config", str(path), "--out", str(out / "worst" / stem)]
+    )
 
 
 def _envelope_figure(rows, path: Path) -> None:

@@ -8,7 +8,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
+import signal
 import sys
+import threading
 from pathlib import Path
 
 from . import scenarios
@@ -200,7 +203,18 @@ def cmd_campaign(args) -> int:
             args.vary or [],
             args.set or [],
             progress,
+            {"ca_file": args.tls_ca_file, "cert": args.tls_cert, "key": args.tls_key},
         )
+    except KeyboardInterrupt:
+        if bar is not None:
+            bar.close()
+            bar = None
+        print(
+            f"interrupted: every finished row is kept in {args.out}/rows.jsonl; run the same "
+            "command again to resume",
+            file=sys.stderr,
+        )
+        return 130
     finally:
         if bar is not None:
             bar.close()
@@ -218,7 +232,9 @@ def cmd_campaign(args) -> int:
             f"  worst #{case['index']}: servo load {case['peak_servo_load']:.2f}; replay: "
             f"{case['replay']}"
         )
-    print(f"results in {args.out}/: rows.jsonl, summary.json, envelope.png, worst/")
+    print(
+        f"results in {shlex.quote(str(args.out))}/: rows.jsonl, summary.json, envelope.png, worst/"
+    )
     return 0
 
 
@@ -460,7 +476,14 @@ def build_parser() -> argparse.ArgumentParser:
     camp.add_argument("--seed", type=int, default=0)
     camp.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
     camp.add_argument("--backend", default="local", choices=["local", "dask"])
-    camp.add_argument("--scheduler", help="Dask scheduler address, tcp://HOST:PORT")
+    camp.add_argument(
+        "--scheduler",
+        help="Dask scheduler address: tls://HOST:PORT (with --tls-*) or tcp://HOST:PORT (plain: "
+        "only on a network you trust, see the README)",
+    )
+    camp.add_argument("--tls-ca-file", help="PEM: the CA that signed the cluster's certificates")
+    camp.add_argument("--tls-cert", help="PEM: this client's certificate")
+    camp.add_argument("--tls-key", help="PEM: this client's private key")
     camp.add_argument(
         "--vary",
         action="append",
@@ -499,9 +522,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _terminate(signum, frame):
+    """SIGTERM stops sea-arm the way Ctrl-C does: workers stopped, finished results kept."""
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _terminate)
     try:
         return args.func(args)
     except SeaArmError as err:

@@ -20,9 +20,10 @@ state)``, testable without PyBullet. One instance per servo joint; on an SEA joi
   measured deflection passes ``guard_deflection_rad`` (85 % of the design deflection by
   default), the controller compensates too, at full speed in the direction of the deflection, so
   the spring stays inside its design range: the goal leads the measured motor angle by the
-  error at which the servo reaches its torque cap (``guard_lead_rad``), so the servo yields at its own top speed rather
-  than lagging a ramp by its P-loop time constant (68 ms for an MX-28 at P = 32), and the
-  modified reference follows the motor, so the servo holds where it got to when the guard ends.
+  error at which the servo reaches its torque cap (``guard_lead_rad``), so the servo yields with
+  all its torque rather than lagging a ramp by its P-loop time constant (68 ms for an MX-28 at
+  P = 32), and the modified reference follows the motor, so the servo holds where it got to when
+  the guard lets go (at ``guard_release_rad``, a hysteresis below the guard level).
 
 Modes: ``sea-hybrid`` (all of the above), ``sea-pid`` (the same PID, never switching) and
 ``rigid`` (spring locked, PID on the servo-measured angle, no switching).

@@ -10,10 +10,12 @@ import base64
 import html
 import json
 import os
+import urllib.parse
 from pathlib import Path
 
 from .compare import flatten
 from .errors import ConfigError
+from .outputs import read_inside, refuse_link, write_atomic
 
 STYLE = """body{font-family:sans-serif;margin:2em;max-width:1400px}table{border-collapse:collapse}
 td,th{border:1px solid #ccc;padding:2px 8px;text-align:right}td:first-child{text-align:left}
@@ -25,7 +27,10 @@ def _load(run: Path) -> dict:
     metrics_path = run / "metrics.json"
     if not metrics_path.is_file():
         raise ConfigError("report", str(run), "a run folder with a metrics.json")
-    return json.loads(metrics_path.read_text())
+    try:
+        return json.loads(read_inside(metrics_path, run))
+    except json.JSONDecodeError as err:
+        raise ConfigError("report", str(metrics_path), f"valid JSON ({err})") from None
 
 
 def _cell(key: str, value) -> str:
@@ -39,14 +44,33 @@ def _cell(key: str, value) -> str:
     return f"<td{css}>{html.escape(text)}</td>"
 
 
-def write_report(runs: list[str | Path], out: str | Path | None = None) -> Path:
-    """Write the report of ``runs`` to ``out`` (default: ``report.html`` in the single run's
-    folder, or ``compare-report.html`` in the current folder for several)."""
+def default_report_path(runs: list[Path]) -> Path:
+    """``report.html`` in a single run's folder; for several, ``compare-report.html`` in the
+    folder that holds them all (inside the results tree, not the current folder)."""
+    if len(runs) == 1:
+        return runs[0] / "report.html"
+    return Path(os.path.commonpath([str(r.resolve()) for r in runs])) / "compare-report.html"
+
+
+def _link(target: Path, page: Path) -> str:
+    """A relative, percent-encoded link from ``page`` to ``target`` (a folder name can never
+    become a ``javascript:`` or other scheme)."""
+    relative = os.path.relpath(target.resolve(), page.resolve().parent)
+    return "./" + urllib.parse.quote(Path(relative).as_posix())
+
+
+def write_report(
+    runs: list[str | Path], out: str | Path | None = None, titles: list[str] | None = None
+) -> Path:
+    """Write the report of ``runs`` to ``out`` (default: :func:`default_report_path`).
+    ``titles``: the runs' names on the page (default: their folder names)."""
     runs = [Path(r) for r in runs]
-    tables = {run.name or str(run): flatten(_load(run)) for run in runs}
-    if out is None:
-        out = runs[0] / "report.html" if len(runs) == 1 else Path("compare-report.html")
-    out = Path(out)
+    for run in runs:
+        refuse_link(run, "report")
+    titles = titles or [run.name or str(run) for run in runs]
+    tables = {title: flatten(_load(run)) for title, run in zip(titles, runs, strict=True)}
+    out = Path(out) if out is not None else default_report_path(runs)
+    refuse_link(out, "report")
     keys = sorted({k for row in tables.values() for k in row})
     parts = [
         f"<!DOCTYPE html><html><head><meta charset=utf-8><title>sea-arm report</title>"
@@ -63,23 +87,23 @@ def write_report(runs: list[str | Path], out: str | Path | None = None) -> Path:
         cells = "".join(_cell(key, tables[n].get(key, "")) for n in tables)
         parts.append(f"<tr><td>{html.escape(key)}</td>{cells}</tr>")
     parts.append("</table>")
-    for run in runs:
-        parts.append(f"<h2>{html.escape(run.name)}</h2>")
+    for title, run in zip(titles, runs, strict=True):
+        parts.append(f"<h2>{html.escape(title)}</h2>")
         replay = run / "replay.html"
-        if replay.exists():
-            link = os.path.relpath(replay.resolve(), out.resolve().parent)
-            parts.append(f'<p><a href="{html.escape(str(link))}">3D replay (replay.html)</a></p>')
+        if replay.is_file() and not replay.is_symlink():
+            link = html.escape(_link(replay, out))
+            parts.append(f'<p><a href="{link}">3D replay (replay.html)</a></p>')
         for image in sorted(run.glob("*.png")):
-            data = base64.b64encode(image.read_bytes()).decode()
+            data = base64.b64encode(read_inside(image, run)).decode()
             parts.append(
                 f'<img alt="{html.escape(image.stem)}" src="data:image/png;base64,{data}">'
             )
         config = run / "config.toml"
         if config.exists():
+            text = read_inside(config, run).decode(errors="replace")
             parts.append(
-                f"<details><summary>config.toml</summary><pre>"
-                f"{html.escape(config.read_text())}</pre></details>"
+                f"<details><summary>config.toml</summary><pre>{html.escape(text)}</pre></details>"
             )
     parts.append("</body></html>\n")
-    out.write_text("\n".join(parts))
+    write_atomic(out, "\n".join(parts))
     return out

@@ -17,6 +17,7 @@ import numpy as np
 from . import scenarios
 from .config import Config, default_config, dump_toml, load_toml, merge, parse_set
 from .errors import ConfigError
+from .outputs import staged_folder
 from .presets import ROBOTS
 
 
@@ -91,8 +92,17 @@ def run_scenario(
     what could not be written (the results are kept)."""
     scenario = scenarios.get(scenario_name)
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "config.toml").write_text(
+    with staged_folder(out) as stage:  # the old results go only when the new ones are whole
+        metrics = _run_into(
+            scenario, scenario_name, config, stage, progress, replay, report, out.name
+        )
+    return metrics
+
+
+def _run_into(scenario, scenario_name: str, config: Config, stage: Path, progress, replay, report,
+              title: str):  # fmt: skip
+    """The run itself, writing into ``stage`` (a fresh folder that becomes ``title``)."""
+    (stage / "config.toml").write_text(
         f"# sea-arm run {scenario_name}: fully resolved configuration; every key can be given\n"
         f"# back with --set dotted.key=value. Units are in the key names.\n" + dump_toml(config)
     )
@@ -100,12 +110,12 @@ def run_scenario(
     result = scenario.run(config, progress)
     metrics = {"scenario": scenario_name, **result.metrics}
     metrics["wall_time_s"] = round(time.perf_counter() - started, 3)
-    (out / "metrics.json").write_text(json.dumps(_jsonable(metrics), indent=2) + "\n")
+    (stage / "metrics.json").write_text(json.dumps(_jsonable(metrics), indent=2) + "\n")
     if result.log:
-        np.savez_compressed(out / "log.npz", **result.log)
+        np.savez_compressed(stage / "log.npz", **result.log)
     for stem, figure in result.figures.items():
         figure = figure() if callable(figure) else figure  # figures may be built lazily
-        figure.savefig(out / f"{stem}.png", dpi=110, bbox_inches="tight")
+        figure.savefig(stage / f"{stem}.png", dpi=110, bbox_inches="tight")
         import matplotlib.pyplot as plt
 
         plt.close(figure)
@@ -117,7 +127,7 @@ def run_scenario(
             from .viz.scene import RunScene
 
             size = RunScene(RobotModel(ROBOTS[config.robot].urdf), result.log).write_replay(
-                out / "replay.html"
+                stage / "replay.html"
             )
             metrics["replay_html_bytes"] = size
         except Exception as err:  # the results are written: say what failed, keep going
@@ -128,11 +138,11 @@ def run_scenario(
 
             if warnings:
                 metrics["warnings"] = warnings
-            (out / "metrics.json").write_text(json.dumps(_jsonable(metrics), indent=2) + "\n")
-            write_report([out])
+            (stage / "metrics.json").write_text(json.dumps(_jsonable(metrics), indent=2) + "\n")
+            write_report([stage], titles=[title])
         except Exception as err:
             warnings.append(f"report.html not written: {err}")
     if warnings:
         metrics["warnings"] = warnings
-        (out / "metrics.json").write_text(json.dumps(_jsonable(metrics), indent=2) + "\n")
+        (stage / "metrics.json").write_text(json.dumps(_jsonable(metrics), indent=2) + "\n")
     return metrics

@@ -29,6 +29,7 @@ import numpy as np
 
 from .config import ServoConfig, SpringConfig, from_dict, load_toml, to_dict
 from .errors import ConfigError, ModelError
+from .outputs import refuse_link, write_atomic
 from .presets import (
     PAPER_KS_NM_PER_DEG,
     TPU_RETARDATION_TIME_S,
@@ -116,6 +117,8 @@ def seaify(
             joint is not revolute.
         ConfigError: an unknown preset name or a bad presets file.
     """
+    out = Path(urdf_out)
+    _check_outputs(out, [Path(urdf_in)] + ([Path(presets_file)] if presets_file else []))
     available = dict(PRESETS)
     if presets_file is not None:
         available.update(load_presets(presets_file))
@@ -150,21 +153,37 @@ def seaify(
             raise ModelError(f"{Path(urdf_in).name} already has a link '{name}_hub'")
         _split(robot, joint, preset)
         used[name] = preset
-    out = Path(urdf_out)
     _absolute_meshes(robot, Path(urdf_in).resolve().parent, out.resolve().parent)
     ET.indent(tree, "  ")
-    tree.write(str(out), encoding="unicode", xml_declaration=True)
+    write_atomic(out, '<?xml version="1.0" encoding="utf-8"?>\n' + ET.tostring(robot, "unicode"))
     sidecar = {
         "servos": {n: to_dict(p.servo) for n, p in used.items()},
         "springs": {n: to_dict(p.spring) for n, p in used.items()},
     }
     import tomli_w
 
-    out.with_suffix(".sea.toml").write_text(
+    write_atomic(
+        out.with_suffix(".sea.toml"),
         f"# springs and servos of the SEAs in {out.name}, written by sea-arm seaify\n"
-        + tomli_w.dumps(sidecar)
+        + tomli_w.dumps(sidecar),
     )
     return used
+
+
+def _check_outputs(out: Path, inputs: list[Path]) -> None:
+    """``--out`` and its ``.sea.toml`` sidecar: never one of the inputs, never through a
+    symlink, in a folder that exists."""
+    if out.suffix.lower() != ".urdf":
+        raise ConfigError("--out", str(out), "a path ending in .urdf")
+    if not out.parent.is_dir():
+        raise ConfigError("--out", str(out), f"a path in an existing folder ({out.parent} is not)")
+    for target in (out, out.with_suffix(".sea.toml")):
+        refuse_link(target, "--out")
+        for source in inputs:
+            if target.exists() and source.exists() and target.samefile(source):
+                raise ConfigError(
+                    "--out", str(out), f"a path that does not overwrite the input {source}"
+                )
 
 
 def _absolute_meshes(robot: ET.Element, source_dir: Path, out_dir: Path) -> None:
