@@ -45,7 +45,10 @@ def staged_folder(out: Path, key: str = "--out") -> Iterator[Path]:
     results are removed only then), on any error it is removed and ``out`` is untouched."""
     out = Path(out)
     check_out_folder(out, key)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.new-", dir=out.parent))
+    try:
+        stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.new-", dir=out.parent))
+    except OSError as err:
+        raise ConfigError(key, str(out), f"a folder that can be written ({err.strerror})") from None
     try:
         yield stage
     except BaseException:

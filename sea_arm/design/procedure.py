@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DesignError
+from ..outputs import check_out_folder, staged_folder
 from .fea import TorsionResult, analyse_torsion
 from .files import (
     extrude_to_triangles,
@@ -123,10 +124,16 @@ def write_design_folder(
     record: dict,
     rows: list[dict] | None = None,
 ) -> list[str]:
-    """Write the folder; returns the file names."""
+    """Write the folder whole (staged beside it, replacing it only when complete); returns the
+    file names."""
+    with staged_folder(out) as stage:
+        _write_design(stage, geometry, material, result, record, rows)
+    return sorted(p.name for p in out.iterdir())
+
+
+def _write_design(out, geometry, material, result, record, rows) -> None:
     from .figures import stress_figure, torque_deflection_figure
 
-    out.mkdir(parents=True, exist_ok=True)
     write_toml(out / "spring.toml", record)
     curve = record["curve"]
     write_curve_csv(out / "curve.csv", curve["deflection_deg"], curve["torque_nm"])
@@ -137,7 +144,6 @@ def write_design_folder(
         write_sweep_csv(out / "sweep.csv", rows)
     stress_figure(result, record, out / "stress.png")
     torque_deflection_figure(record, out / "torque_deflection.png")
-    return sorted(p.name for p in out.iterdir())
 
 
 def design(
@@ -148,6 +154,7 @@ def design(
     progress=None,
 ) -> dict:
     """The paper's procedure: sweep, pick, analyse the pick on the design mesh, write ``out``."""
+    check_out_folder(out)  # before the sweep, not after it
     material = material or Material()
     config = config or SweepConfig()
     base = SpringGeometry(outer_diameter_m=target.outer_diameter_m,
@@ -159,8 +166,8 @@ def design(
         rows = getattr(err, "rows", None)
         if rows is None:
             raise
-        out.mkdir(parents=True, exist_ok=True)
-        write_sweep_csv(out / "sweep.csv", rows)
+        with staged_folder(out) as stage:
+            write_sweep_csv(stage / "sweep.csv", rows)
         raise DesignError(f"{err} (every design swept: {out / 'sweep.csv'})") from None
     geometry = best["_geometry"]
     result = analyse_torsion(geometry, material)
@@ -189,6 +196,8 @@ def analyse(path: Path, out: Path | None, max_torque_nm: float | None) -> dict:
         raise DesignError(f"geometry file {str(path)!r}: expected a [geometry] table")
     geometry = SpringGeometry.from_file_dict(data["geometry"])
     geometry.check()
+    if out is not None:
+        check_out_folder(out)
     material = material_from_file(data.get("material", {}))
     torque = max_torque_nm
     if torque is None:
@@ -218,12 +227,13 @@ def convergence(path: Path, out: Path, refinements=(0.5, 1.0, 2.0, 4.0), solid: 
         raise DesignError(f"geometry file {str(path)!r}: not readable TOML ({err})") from None
     geometry = SpringGeometry.from_file_dict(data.get("geometry", {}))
     material = material_from_file(data.get("material", {}))
+    check_out_folder(out)
     rows = convergence_study(geometry, material, refinements)
     report = {"geometry": geometry.to_file_dict(), "convergence": rows}
     if solid:
         size = design_element_size_m(geometry, 2.0 / 3.0)
         report["solid_comparison"] = compare_3d(geometry, material, size)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "convergence.json").write_text(json.dumps(report, indent=2))
-    convergence_figure(rows, out / "convergence.png")
+    with staged_folder(out) as stage:
+        (stage / "convergence.json").write_text(json.dumps(report, indent=2))
+        convergence_figure(rows, stage / "convergence.png")
     return report
