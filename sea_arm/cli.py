@@ -7,7 +7,10 @@ status 2 and no traceback.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import math
+import os
 import shlex
 import signal
 import sys
@@ -88,8 +91,7 @@ def run_one(name: str, out: Path, config_file, sets, seed, quiet: bool, replay=T
 
 def cmd_run(args) -> int:
     out = Path(args.out) if args.out else DEFAULT_RUNS / args.scenario
-    if args.viz_speed <= 0:
-        raise ConfigError("--viz-speed", args.viz_speed, "a number > 0")
+    _positive("--viz-speed", args.viz_speed, 100.0)
     run_one(
         args.scenario,
         out,
@@ -238,9 +240,36 @@ def cmd_campaign(args) -> int:
     return 0
 
 
+def _positive(key: str, value: float, high: float) -> None:
+    """A finite CLI number in (0, high], or a one-line error."""
+    if not (math.isfinite(value) and 0 < value <= high):
+        raise ConfigError(key, value, f"a finite number in (0, {high:g}]")
+
+
+def cmd_keys(args) -> int:
+    from .keys import table
+    from .runner import build_config
+
+    rows = table(build_config(args.scenario))
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return 0
+    print(f"configuration keys of {args.scenario} (give any with --set KEY=VALUE or in a "
+          "--config TOML file)")  # fmt: skip
+    width = max(len(r["key"]) for r in rows)
+    for r in rows:
+        default = json.dumps(r["default"])
+        print(f"{r['key']:{width}s}  {default:>22s}  {r['unit'] or '-':10s} {r['range']:22s} "
+              f"{r['what']}" + (f" [{r['source']}]" if r["source"] else ""))  # fmt: skip
+    return 0
+
+
 def cmd_bench(args) -> int:
     from .bench import run_benchmark
 
+    _positive("--seconds", args.seconds, 600.0)
+    if args.repeats < 1 or args.repeats > 1000:
+        raise ConfigError("--repeats", args.repeats, "an integer in 1..1000")
     results = run_benchmark(seconds=args.seconds, repeats=args.repeats)
     if args.json:
         print(json.dumps(results, indent=2))
@@ -414,6 +443,14 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="list the scenarios").set_defaults(func=cmd_list)
 
+    keys = sub.add_parser(
+        "keys", help="every configuration key of a scenario: unit, default, range, source"
+    )
+    keys.add_argument("scenario", nargs="?", default="handshake", choices=[s.name for s in scenarios.all_scenarios()],
+                      metavar="SCENARIO", help="default: handshake")  # fmt: skip
+    keys.add_argument("--json", action="store_true")
+    keys.set_defaults(func=cmd_keys)
+
     run = sub.add_parser("run", help="run one scenario")
     run.add_argument("scenario")
     run.add_argument("--out", help="results folder (default runs/SCENARIO)")
@@ -540,6 +577,25 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # `sea-arm keys | head`: the reader left, nothing to say
+        with contextlib.suppress(OSError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
+    except Exception as err:  # a bug, not the user's input: one line, the details in a file
+        import tempfile
+        import traceback
+
+        with tempfile.NamedTemporaryFile(
+            "w", prefix="sea-arm-internal-error-", suffix=".log", delete=False
+        ) as log:
+            log.write(f"sea-arm {' '.join(sys.argv[1:])}\n")
+            traceback.print_exc(file=log)
+        print(
+            f"internal error: {type(err).__name__}: {err} (details in {log.name}; please "
+            "report it with that file at the project's issue tracker)",
+            file=sys.stderr,
+        )
+        return 70
 
 
 if __name__ == "__main__":

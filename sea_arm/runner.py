@@ -17,6 +17,7 @@ import numpy as np
 from . import scenarios
 from .config import Config, default_config, dump_toml, load_toml, merge, parse_set
 from .errors import ConfigError
+from .keys import check_ranges
 from .outputs import staged_folder
 from .presets import ROBOTS
 
@@ -60,6 +61,7 @@ def build_config(
         if "robot" in layer and layer["robot"] != robot:
             raise ConfigError("robot", layer["robot"], f"'{robot}' for {scenario_name}")
         config = merge(config, layer)
+    check_ranges(config)
     return config
 
 

@@ -85,6 +85,21 @@ class FixedParams:
         _check(0 <= self.force_jitter_fraction < 1, "force_jitter_fraction",
                self.force_jitter_fraction, "in [0, 1)")  # fmt: skip
         _check_push_kind(self)
+        _check_pushes(self)
+
+
+def _check_pushes(p) -> None:
+    """Push lists of one length, every push inside the run (a push after the end is refused,
+    not dropped)."""
+    n = len(p.push_start_s)
+    for name in ("push_rise_s", "push_hold_s", "push_release_s", "push_force_n"):
+        _check(len(getattr(p, name)) == n, name, list(getattr(p, name)),
+               f"a list as long as push_start_s ({n})")  # fmt: skip
+    for k, start in enumerate(p.push_start_s):
+        end = start + p.push_rise_s[k] + p.push_hold_s[k] + p.push_release_s[k]
+        _check(end + p.timing_jitter_s <= p.duration_s, "push_start_s", list(p.push_start_s),
+               f"pushes that end within duration_s = {p.duration_s} s (push {k + 1} ends at "
+               f"{end + p.timing_jitter_s:g} s with its jitter)")  # fmt: skip
 
 
 def _check_push_kind(p) -> None:
@@ -134,6 +149,7 @@ class SineDisturbedParams(SineParams):
     def __post_init__(self):
         super().__post_init__()
         _check_push_kind(self)
+        _check_pushes(self)
 
 
 def _pushes(config: Config):
