@@ -446,8 +446,9 @@ def build_parser() -> argparse.ArgumentParser:
     keys = sub.add_parser(
         "keys", help="every configuration key of a scenario: unit, default, range, source"
     )
-    keys.add_argument("scenario", nargs="?", default="handshake", choices=[s.name for s in scenarios.all_scenarios()],
-                      metavar="SCENARIO", help="default: handshake")  # fmt: skip
+    names = [s.name for s in scenarios.all_scenarios()]
+    keys.add_argument("scenario", nargs="?", default="handshake", choices=names,
+                      metavar="SCENARIO", help=f"one of {', '.join(names)} (default: handshake)")  # fmt: skip
     keys.add_argument("--json", action="store_true")
     keys.set_defaults(func=cmd_keys)
 
