@@ -338,6 +338,8 @@ def run_campaign(
         done = read_rows(rows_path)
         todo = [s for s in all_samples if s.index not in done]
         started = time.perf_counter()
+        if progress:
+            progress(len(done), samples)
         fd = os.open(rows_path, os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NOFOLLOW, 0o644)
         _PARENT_FDS.add(fd)
         try:

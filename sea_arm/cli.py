@@ -19,6 +19,7 @@ from pathlib import Path
 
 from . import scenarios
 from .errors import ConfigError, SeaArmError
+from .outputs import check_out_folder
 
 DEFAULT_RUNS = Path("runs")
 
@@ -71,6 +72,7 @@ def run_one(name: str, out: Path, config_file, sets, seed, quiet: bool, replay=T
     from .runner import build_config, run_scenario
 
     config = build_config(name, config_file, sets, seed)  # validates before any work
+    check_out_folder(out)
     update, close = _progress_bar(name, not quiet)
     try:
         metrics = run_scenario(name, config, out, update, replay=replay)
@@ -181,17 +183,17 @@ def cmd_campaign(args) -> int:
     from .campaign import run_campaign
 
     bar = None
-    if not args.quiet:
-        from tqdm import tqdm
 
-        bar = tqdm(
-            total=args.samples, desc=f"campaign {args.scenario}", unit="run", file=sys.stderr
-        )
+    def progress(done: int, total: int) -> None:  # the bar appears once the work starts
+        nonlocal bar
+        if args.quiet:
+            return
+        if bar is None:
+            from tqdm import tqdm
 
-    def progress(done: int, total: int) -> None:
-        if bar is not None:
-            bar.n = done
-            bar.refresh()
+            bar = tqdm(total=total, desc=f"campaign {args.scenario}", unit="run", file=sys.stderr)
+        bar.n = done
+        bar.refresh()
 
     try:
         summary = run_campaign(
@@ -448,7 +450,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     names = [s.name for s in scenarios.all_scenarios()]
     keys.add_argument("scenario", nargs="?", default="handshake", choices=names,
-                      metavar="SCENARIO", help=f"one of {', '.join(names)} (default: handshake)")  # fmt: skip
+                      metavar="SCENARIO",
+                      help=f"one of {', '.join(names)} (default: handshake)")  # fmt: skip
     keys.add_argument("--json", action="store_true")
     keys.set_defaults(func=cmd_keys)
 

@@ -593,15 +593,20 @@ def parse_set(assignment: str) -> dict:
     return out
 
 
-def load_toml(path: str | Path) -> dict:
+def load_toml(path: str | Path, key: str = "--config") -> dict:
+    """A TOML file as a dict; ``key`` names the option it came from in errors."""
     path = Path(path)
     try:
         with path.open("rb") as handle:
             return tomllib.load(handle)
     except FileNotFoundError:
-        raise ConfigError("--config", str(path), "an existing TOML file") from None
+        raise ConfigError(key, str(path), "an existing TOML file") from None
+    except IsADirectoryError:
+        raise ConfigError(key, str(path), "a TOML file, not a folder") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise ConfigError(key, str(path), f"a readable TOML file ({err})") from None
     except tomllib.TOMLDecodeError as err:
-        raise ConfigError("--config", str(path), f"valid TOML ({err})") from None
+        raise ConfigError(key, str(path), f"valid TOML ({err})") from None
 
 
 def dump_toml(config: Config) -> str:

@@ -35,8 +35,18 @@ def check_out_folder(out: Path, key: str = "--out") -> None:
         parent.mkdir(parents=True, exist_ok=True)
     except OSError as err:
         raise ConfigError(key, str(out), f"a folder that can be created ({err.strerror})") from None
-    if not os.access(parent, os.W_OK | os.X_OK):
+    if not os.access(parent, os.W_OK | os.X_OK) or not _can_create_in(parent):
         raise ConfigError(key, str(out), f"a folder in a writable place ({parent} is not)")
+
+
+def _can_create_in(parent: Path) -> bool:
+    """Whether a folder can be made in ``parent`` (``os.access`` says yes for root in /proc)."""
+    try:
+        probe = tempfile.mkdtemp(prefix=".sea-arm-probe-", dir=parent)
+    except OSError:
+        return False
+    os.rmdir(probe)
+    return True
 
 
 @contextlib.contextmanager

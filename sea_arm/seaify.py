@@ -71,7 +71,7 @@ DEFAULT_PRESET = "mx28-tpu"
 
 def load_presets(path: str | Path) -> dict[str, SeaPreset]:
     """Presets from a TOML file: ``{table name: SeaPreset}`` (see the module docstring)."""
-    data = load_toml(path)
+    data = load_toml(path, "--presets")
     out = {}
     for name, table in data.items():
         if not isinstance(table, dict):
