@@ -18,6 +18,7 @@ from .config import CONTROLLER_MODES
 from .errors import ConfigError
 from .presets import ROBOTS
 from .runner import _jsonable, build_config, run_scenario
+from .tables import flatten
 
 
 def variants(scenario_name: str, by: str) -> dict[str, list[str]]:
@@ -35,20 +36,6 @@ def variants(scenario_name: str, by: str) -> dict[str, list[str]]:
             out[f"arm.{joint}"] = [f"arm.single_joint={joint}"]
         return out
     raise ConfigError("--by", by, "controller or joint")
-
-
-def flatten(metrics: dict, prefix: str = "") -> dict[str, float]:
-    """Numeric and boolean metrics as ``{dotted.key: value}``; lists are left out."""
-    out: dict[str, float] = {}
-    for key, value in metrics.items():
-        path = f"{prefix}{key}"
-        if isinstance(value, dict):
-            out.update(flatten(value, f"{path}."))
-        elif isinstance(value, bool):
-            out[path] = value
-        elif isinstance(value, (int, float)) and key != "wall_time_s":
-            out[path] = value
-    return out
 
 
 def compare(

@@ -61,3 +61,29 @@ def assert_gravity_agrees(
         tau_pin = model.gravity(model.q_from_dict(positions))
         for name, tau in zip(order, tau_pb, strict=True):
             assert tau == pytest.approx(tau_pin[model.v_index[name]], abs=tol_nm), name
+
+
+CHROMIUM = __import__("shutil").which("chromium")
+
+
+def chromium_screenshot(page, png, profile, size=(640, 480), budget_ms=1000):
+    """A headless-chromium screenshot of ``page`` as an RGB int array (skips, or fails in CI,
+    without chromium)."""
+    import os
+    import subprocess
+
+    import numpy as np
+    from PIL import Image
+
+    if CHROMIUM is None:
+        if os.environ.get("CI"):
+            pytest.fail("chromium is missing in CI: .ci/run installs it")
+        pytest.skip("chromium is not installed (apt-get install chromium)")
+    subprocess.run(
+        [CHROMIUM, "--headless", "--no-sandbox", "--enable-unsafe-swiftshader",
+         "--disable-background-networking", "--disable-component-update", "--disable-sync",
+         "--no-first-run", f"--user-data-dir={profile}", f"--window-size={size[0]},{size[1]}",
+         f"--virtual-time-budget={budget_ms}", f"--screenshot={png}", f"file://{page}"],
+        check=True, capture_output=True, timeout=120,
+    )  # fmt: skip
+    return np.asarray(Image.open(png).convert("RGB")).astype(int)
