@@ -17,6 +17,7 @@ import numpy as np
 from . import scenarios
 from .config import Config, default_config, dump_toml, load_toml, merge, parse_set
 from .errors import ConfigError
+from .figures import stamp
 from .keys import check_ranges
 from .outputs import staged_folder
 from .presets import ROBOTS
@@ -117,6 +118,7 @@ def _run_into(scenario, scenario_name: str, config: Config, stage: Path, progres
         np.savez_compressed(stage / "log.npz", **result.log)
     for stem, figure in result.figures.items():
         figure = figure() if callable(figure) else figure  # figures may be built lazily
+        stamp(figure, scenario_name, config)
         figure.savefig(stage / f"{stem}.png", dpi=110, bbox_inches="tight")
         import matplotlib.pyplot as plt
 

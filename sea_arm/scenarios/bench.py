@@ -16,6 +16,7 @@ import numpy as np
 
 from ..config import Config, _check
 from ..disturbance import PUSH_KINDS, TipPush, pushes_from_lists
+from ..figures import legend_beside, shade_compensation
 from ..simulation import Recorder, Simulation
 from ..trajectory import minimum_jerk
 from . import Scenario, ScenarioResult, register
@@ -360,21 +361,18 @@ def run_sine(config: Config, progress=None) -> ScenarioResult:
 
 
 def _shade_compensation(ax, t, mode):
-    on = mode.astype(bool)
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(int), [0]])))
-    for begin, end in zip(edges[::2], edges[1::2], strict=True):
-        ax.axvspan(t[begin], t[min(end, len(t) - 1)], color="tab:red", alpha=0.15, lw=0)
+    shade_compensation(ax, t, mode, label="torque compensation")
 
 
 def _torque_panel(ax, log, j, tau0):
     t = log["time_s"]
     ax.plot(t, log[f"{j}.tau_interaction_nm"], label="interaction torque estimate")
-    ax.axhline(tau0, color="k", ls="--", lw=0.8, label=f"+-tau0 = {tau0} N m")
+    ax.axhline(tau0, color="k", ls="--", lw=0.8, label=f"+-tau0 = {tau0:g} N m")
     ax.axhline(-tau0, color="k", ls="--", lw=0.8)
     _shade_compensation(ax, t, log[f"{j}.mode"])
     ax.set_xlabel("time [s]")
     ax.set_ylabel("torque [N m]")
-    ax.legend(loc="upper right", fontsize=8)
+    legend_beside(ax)
 
 
 def _figure_fixed(log, j, reference, tau0):
@@ -388,7 +386,7 @@ def _figure_fixed(log, j, reference, tau0):
     ax1.plot(t, np.degrees(log[f"{j}.arm_rad"]), color="tab:green", label="arm angle")
     _shade_compensation(ax1, t, log[f"{j}.mode"])
     ax1.set_ylabel("angle [deg]")
-    ax1.legend(loc="upper right", fontsize=8)
+    legend_beside(ax1)
     ax1.set_title("Fixed reference with pushes (paper Fig. 6); shaded: torque compensation")
     _torque_panel(ax2, log, j, tau0)
     return fig
@@ -402,14 +400,15 @@ def _figure_sine(log, j, ref_mod, tau0, upper):
     ax1.plot(t, np.degrees(log[f"{j}.reference_rad"]), color="tab:blue", label="reference")
     if ref_mod is not None:
         ax1.plot(t, np.degrees(ref_mod), color="tab:orange", label="modified reference")
-        ax1.axhline(math.degrees(upper), color="k", lw=0.8, ls=":", label="physical limit")
+        ax1.axhline(math.degrees(upper), color="k", lw=0.8, ls=":",
+                    label="joint limit (bounds the modified reference)")  # fmt: skip
         ax1.set_title("Sine with a disturbance (paper Fig. 8); shaded: torque compensation")
     else:
         ax1.set_title("Sine tracking at the servo's top speed (paper Fig. 7)")
     ax1.plot(t, np.degrees(log[f"{j}.arm_rad"]), color="tab:green", label="arm angle")
     _shade_compensation(ax1, t, log[f"{j}.mode"])
     ax1.set_ylabel("angle [deg]")
-    ax1.legend(loc="lower right", fontsize=8)
+    legend_beside(ax1)
     _torque_panel(ax2, log, j, tau0)
     return fig
 
