@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -85,9 +86,36 @@ def run_one(name: str, out: Path, config_file, sets, seed, quiet: bool, replay=T
 
 def cmd_run(args) -> int:
     out = Path(args.out) if args.out else DEFAULT_RUNS / args.scenario
-    if args.viz_speed <= 0:
-        raise ConfigError("--viz-speed", args.viz_speed, "a number > 0")
-    run_one(
+    if not (math.isfinite(args.viz_speed) and args.viz_speed > 0):
+        raise ConfigError("--viz-speed", args.viz_speed, "a finite number > 0")
+    hold_s = args.viz_hold_s
+    if hold_s is not None:
+        if args.viz is None:
+            raise ConfigError("--viz-hold-s", hold_s, "only with --viz meshcat")
+        if not (math.isfinite(hold_s) and hold_s >= 0):
+            raise ConfigError(
+                "--viz-hold-s", hold_s, "a finite number of seconds >= 0 (omit it: until Ctrl-C)"
+            )
+    if args.viz != "meshcat":
+        _run(args, out)
+        return 0
+    from .runner import build_config
+    from .viz.live import LiveWindow, ViewerError
+
+    build_config(args.scenario, args.config, args.set or [], args.seed)  # no server for bad input
+    try:
+        live = LiveWindow(args.viz_host)
+    except ViewerError as err:
+        print(f"error: meshcat viewer failed: {err}", file=sys.stderr)
+        return 3
+    with live:  # the server ends with this block (and with this process, however it ends)
+        print(f"meshcat viewer: {live.web_url}  (the run plays there once simulated)", flush=True)
+        _run(args, out)
+        return _live_view(out, live, args.viz_speed, hold_s)
+
+
+def _run(args, out: Path) -> dict:
+    return run_one(
         args.scenario,
         out,
         args.config,
@@ -96,13 +124,13 @@ def cmd_run(args) -> int:
         args.quiet,
         replay=not args.no_replay,
     )
-    if args.viz == "meshcat":
-        return _live_view(out, args.viz_host, args.viz_speed)
-    return 0
 
 
-def _live_view(out: Path, host: str, speed: float) -> int:
-    """Play a finished run in the live viewer; a viewer failure keeps the results."""
+def _live_view(out: Path, live, speed: float, hold_s: float | None) -> int:
+    """Play a finished run in the open viewer, then keep the page up for ``hold_s`` [s] (None:
+    until Ctrl-C); a viewer failure keeps the results."""
+    import time
+
     import numpy as np
     import tomllib
 
@@ -114,8 +142,17 @@ def _live_view(out: Path, host: str, speed: float) -> int:
     try:
         from .viz.live import play_live
 
-        play_live(RobotModel(ROBOTS[robot].urdf), log, host, speed)
-    except Exception as err:  # port taken, server died, ...: the results are already written
+        play_live(RobotModel(ROBOTS[robot].urdf), log, live, speed)
+        until = "Ctrl-C" if hold_s is None else f"{hold_s:g} s (--viz-hold-s)"
+        print(f"meshcat viewer: played; the page stays at {live.web_url} until {until}", flush=True)
+        deadline = math.inf if hold_s is None else time.monotonic() + hold_s
+        while time.monotonic() < deadline:
+            if not live.running:
+                raise RuntimeError(f"the meshcat server exited (status {live.process.poll()})")
+            time.sleep(min(0.2, max(0.0, deadline - time.monotonic())))
+    except KeyboardInterrupt:  # Ctrl-C ends the viewing, not an error
+        return 0
+    except Exception as err:  # server died, ...: the results are already written
         print(
             f"error: meshcat viewer failed: {err}; the run's results are in {out}/", file=sys.stderr
         )
@@ -417,6 +454,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="address the viewer listens on (default 127.0.0.1: this machine only)",
     )
     run.add_argument("--viz-speed", type=float, default=1.0, help="playback speed factor")
+    run.add_argument(
+        "--viz-hold-s",
+        type=float,
+        metavar="SECONDS",
+        help="keep the viewer up this long after the playback (default: until Ctrl-C)",
+    )
     run.add_argument("--no-replay", action="store_true", help="do not write replay.html")
     run.set_defaults(func=cmd_run)
 
