@@ -10,6 +10,7 @@ minimum-jerk envelope, and are checked against each servo's speed.
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -29,12 +30,17 @@ Reference = Callable[[float], tuple[dict[str, float], dict[str, float]]]
 
 
 class ArmIK:
-    """placo position IK of the palm, in arm angles by servo name."""
+    """placo position IK of the palm, in arm angles by servo name.
+
+    Prefer :func:`shared_arm_ik`: placo never frees a ``RobotWrapper`` (about 160 KB each), so
+    one solver per world leaks.
+    """
 
     def __init__(self, model: RobotModel, frame: str = "palm"):
         import placo
 
         self.model = model
+        self._lock = threading.Lock()  # one solve at a time: shared solvers serve every thread
         self.frame = frame
         self.robot = placo.RobotWrapper(str(model.urdf_path), placo.Flags.ignore_collisions)
         self.solver = placo.KinematicsSolver(self.robot)
@@ -50,11 +56,20 @@ class ArmIK:
     def solve(
         self, target_m, posture: dict[str, float], key: str = "scenario.target_m"
     ) -> dict[str, float]:
-        """Arm angles [rad] by servo name that put the palm at ``target_m`` (world) [m].
+        """Arm angles [rad] by servo name that put the palm at ``target_m`` (world) [m], from
+        ``posture`` (arm angles [rad] of every servo joint: the seed and the posture task's
+        target, so that a solve does not depend on the ones before it).
 
         Raises:
             ConfigError: the target is not reachable within ``IK_TOLERANCE_M``.
         """
+        missing = sorted(set(self.model.servo_joints) - set(posture))
+        if missing:
+            raise ValueError(f"IK posture without {missing}: it must give every servo joint")
+        with self._lock:
+            return self._solve(target_m, posture, key)
+
+    def _solve(self, target_m, posture: dict[str, float], key: str) -> dict[str, float]:
         joint_of = self.model.servo_joints
         for name, value in posture.items():
             self.robot.set_joint(joint_of[name], value)
@@ -75,6 +90,27 @@ class ArmIK:
                 f"a palm position the arm can reach (IK misses it by {residual * 100:.1f} cm)",
             )
         return {name: float(self.robot.get_joint(joint_of[name])) for name in joint_of}
+
+
+_SHARED_IK: dict[tuple, ArmIK] = {}  # by URDF file (path, mtime, size) and frame
+_SHARED_IK_LOCK = threading.Lock()
+
+
+def shared_arm_ik(model: RobotModel, frame: str = "palm") -> ArmIK:
+    """The process's one :class:`ArmIK` of ``model``'s URDF file and ``frame``.
+
+    placo 0.10.2 never frees a ``RobotWrapper`` (about 160 KB of native memory each): a solver
+    per world made every environment or run leak that much. A solve sets every servo joint from
+    its posture and every spring to zero, so its result does not depend on earlier solves.
+    """
+    path = model.urdf_path.resolve()
+    stat = path.stat()
+    key = (str(path), stat.st_mtime_ns, stat.st_size, frame)
+    with _SHARED_IK_LOCK:
+        ik = _SHARED_IK.get(key)
+        if ik is None:
+            ik = _SHARED_IK[key] = ArmIK(model, frame)
+        return ik
 
 
 @dataclass(frozen=True)

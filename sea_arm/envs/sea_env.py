@@ -18,6 +18,7 @@ from gymnasium import spaces
 
 from ..config import Config, merge
 from ..disturbance import Push, TipPush
+from ..errors import SeaArmError
 from ..human import HandCoupling, pull_profile, shake_motion
 from ..population import RANGES, Person
 from ..robot import SATURATION_FRACTION
@@ -41,6 +42,11 @@ BOUNDS = {
 PALM_BOUND_M = 2.0
 
 
+class ActionError(SeaArmError, ValueError):
+    """An action that is not one finite number per SEA joint; names the action and what was
+    expected. Raised before anything is simulated: the environment is unchanged."""
+
+
 class SeaArmEnv(gym.Env):
     """Base class: a scenario's robot, gesture and person as a Gymnasium environment.
 
@@ -62,7 +68,10 @@ class SeaArmEnv(gym.Env):
 
     **Action** (``float32``, [-1, 1] per SEA joint): a residual offset of that joint's arm-angle
     reference, ``action x max_residual_deg``. The hybrid controller below still switches on its
-    threshold and keeps the modified reference inside the joint limits.
+    threshold and keeps the modified reference inside the joint limits. Finite values outside
+    [-1, 1] are clipped to it. An action of another shape, or with a NaN or an infinity, raises
+    :class:`ActionError` (a ``ValueError``) naming it and what is expected, before anything is
+    simulated: the step does not happen, the episode can go on, and ``reset()`` works as ever.
 
     **Reward** = ``-(w_tracking r_t + w_torque r_q + w_contact r_c + w_action r_a)`` with
     ``r_t`` the sum of squared tracking errors [rad^2], ``r_q`` the sum of squared servo torques
@@ -70,7 +79,10 @@ class SeaArmEnv(gym.Env):
     ISO/TS 15066 limit of the region touched, ``r_a`` the squared action; each term is in
     ``info["reward_components"]``. **Terminated** on a safety violation: a servo saturated at its
     Torque Limit for ``overload_steps`` periods, a spring beyond its design deflection, or NaN
-    (``info["violation"]`` says which); the penalty ``w_violation`` is added then. **Truncated**
+    (``info["violation"]`` says which); the penalty ``w_violation`` is added then. Physics that
+    diverges to NaN ends the step there (the models below cannot run on NaN); its non-finite
+    reward terms count 0, so observation and reward stay finite; a step taken after it terminates
+    again, and ``reset()`` recovers. **Truncated**
     by the ``TimeLimit`` wrapper of the registration (the gesture's length). All randomness (the
     person) comes from ``self.np_random``: ``reset(seed=...)`` fixes the episode.
 
@@ -135,6 +147,9 @@ class SeaArmEnv(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
+        if not self._state_is_finite():  # diverged physics (NaN bases too): the world as loaded
+            self.sim.reconfigure(self.base_config)  # and a new robot: no controller state kept
+            self.robot = self.sim.robot
         # sensor noise from the episode's generator too: reset(seed=...) fixes everything
         sensor_rng = np.random.default_rng(int(self.np_random.integers(2**63)))
         self.robot.servo_sensor.rng = self.robot.spring_sensor.rng = sensor_rng
@@ -147,7 +162,7 @@ class SeaArmEnv(gym.Env):
         return self._observation(), {}
 
     def step(self, action):
-        action = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        action = np.clip(self._checked_action(action), -1.0, 1.0)
         period = self.robot.control_period_steps
         refs, vels = self.gesture(self.sim.time_s)
         refs = dict(refs)
@@ -156,13 +171,20 @@ class SeaArmEnv(gym.Env):
         peak_torque = dict.fromkeys(self.joint_names, 0.0)
         peak_force = 0.0
         for _ in range(period):
-            self.sim.step(refs, vels)
+            try:
+                self.sim.step(refs, vels)
+            except (ValueError, SeaArmError):  # e.g. an encoder cannot count a NaN angle
+                if self._state_is_finite():
+                    raise
+                break  # the physics diverged: terminated ("NaN") below
             torques = self.robot.servo_torques()
             for name in self.joint_names:
                 peak_torque[name] = max(peak_torque[name], abs(torques[name]))
             peak_force = max(peak_force, self._contact_force())
         observation = self._observation()
         components, violation = self._reward_terms(refs, peak_torque, peak_force, action)
+        if violation == "NaN":  # the penalty says it; a NaN reward would poison the learner
+            components = {k: v if math.isfinite(v) else 0.0 for k, v in components.items()}
         reward = -sum(self.weights[k] * v for k, v in components.items())
         terminated = violation is not None
         if terminated:
@@ -197,6 +219,35 @@ class SeaArmEnv(gym.Env):
             self.sim = None
 
     # --- internals -------------------------------------------------------------------------
+
+    def _checked_action(self, action) -> np.ndarray:
+        """``action`` as float64, or :class:`ActionError` if it is not one finite number per SEA
+        joint (checked before it can reach the controllers' state)."""
+        expected = f"one finite number in [-1, 1] per SEA joint {self.sea_names}"
+        try:
+            values = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ActionError(f"action={action!r}: not numbers; expected {expected}") from None
+        if values.shape != self.action_space.shape:
+            raise ActionError(
+                f"action of shape {values.shape}: expected shape {self.action_space.shape}, "
+                f"{expected}"
+            )
+        named = zip(self.sea_names, values.tolist(), strict=True)
+        bad = [f"{name}={value}" for name, value in named if not math.isfinite(value)]
+        if bad:
+            raise ActionError(f"action {', '.join(bad)}: not finite; expected {expected}")
+        return values
+
+    def _state_is_finite(self) -> bool:
+        """Whether the robot's base pose and every joint angle and speed are numbers."""
+        robot = self.robot
+        position, orientation = pb.getBasePositionAndOrientation(
+            robot.body_id, physicsClientId=self.sim.client_id
+        )
+        values = [*position, *orientation, *robot.joint_positions().values(),
+                  *robot.joint_velocities().values()]  # fmt: skip
+        return all(math.isfinite(v) for v in values)
 
     def _contact_force(self) -> float:
         person = self._person

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import Config, _check
-from ..gestures import ArmIK, GestureTrajectory, check_speeds
+from ..gestures import GestureTrajectory, check_speeds, shared_arm_ik
 from ..human import ZERO, BumpBody, HandCoupling, hand_tug, pull_profile, shake_motion
 from ..safety import ISO_BODY_MODEL, safety_metrics
 from ..simulation import Recorder, Simulation
@@ -177,7 +177,7 @@ def _rest() -> dict[str, float]:
 
 def handshake_pose(sim: Simulation, p: HandshakeParams) -> dict[str, float]:
     """The arm angles that put the palm at the handshake target (placo IK)."""
-    return ArmIK(sim.model).solve(p.target_m, HANDSHAKE_SEED, "scenario.target_m")
+    return shared_arm_ik(sim.model).solve(p.target_m, HANDSHAKE_SEED, "scenario.target_m")
 
 
 def handshake_trajectory(
@@ -203,7 +203,7 @@ def handshake_trajectory(
 
 
 def wave_trajectory(sim: Simulation, p: WaveParams) -> GestureTrajectory:
-    ik = ArmIK(sim.model)
+    ik = shared_arm_ik(sim.model)
     seed = {n: math.radians(v) for n, v in WAVE_SEED_DEG.items()}
     center = ik.solve(p.center_m, seed, "scenario.center_m")
     side_a = ik.solve(np.add(p.center_m, (0, p.side_m, 0)), center, "scenario.side_m")
