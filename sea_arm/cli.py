@@ -440,14 +440,23 @@ def cmd_spring_convergence(args) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with sea-arm's one-line errors (the usage is one --help away)."""
+
+    def error(self, message: str):
+        self.exit(2, f"error: {message} (see {self.prog} --help)\n")
+
+
 def _add_spring_parser(sub) -> None:
     spring = sub.add_parser("spring", help="design or analyse a TPU torsional spring (FEA)")
     spring_sub = spring.add_subparsers(dest="spring_command", required=True)
     des = spring_sub.add_parser(
         "design", help="the paper's design sweep (Table 3) for a target stiffness"
     )
-    des.add_argument("--target-ks-nm-per-deg", type=float, required=True)
-    des.add_argument("--max-torque-nm", type=float, required=True)
+    des.add_argument("--target-ks-nm-per-deg", type=float, required=True,
+                     help="stiffness to reach [N m/deg] (paper: 0.064)")  # fmt: skip
+    des.add_argument("--max-torque-nm", type=float, required=True,
+                     help="torque at the design deflection [N m] (paper: 0.64)")  # fmt: skip
     des.add_argument("--od-mm", type=float, default=70.0, help="outer diameter (paper: 70)")
     des.add_argument("--id-mm", type=float, default=25.0, help="inner diameter (paper: 25)")
     des.add_argument(
@@ -455,7 +464,8 @@ def _add_spring_parser(sub) -> None:
     )
     des.add_argument("--family", action="append", choices=["s-curve", "spiral"],
                      help="arm shapes to sweep (repeatable; default both)")  # fmt: skip
-    des.add_argument("--spires", type=int, nargs=2, default=[6, 10], metavar=("MIN", "MAX"))
+    des.add_argument("--spires", type=int, nargs=2, default=[6, 10], metavar=("MIN", "MAX"),
+                     help="spire counts to sweep (Table 3: 6-10)")  # fmt: skip
     des.add_argument("--coil-mm", type=float, nargs=3, default=[2.0, 4.0, 0.4],
                      metavar=("MIN", "MAX", "STEP"), help="coil thickness (Table 3)")  # fmt: skip
     des.add_argument("--modulus-factor", type=float, default=1.0,
@@ -467,33 +477,45 @@ def _add_spring_parser(sub) -> None:
     ana.add_argument("geometry", help="TOML file with a [geometry] table, e.g. a spring.toml")
     ana.add_argument("--max-torque-nm", type=float, help="load case (default: the file's, 0.64)")
     ana.add_argument("--out", help="also write spring.toml, spring.stl and figures here")
-    ana.add_argument("--json", action="store_true")
+    ana.add_argument("--json", action="store_true", help="print the result as JSON")
     ana.set_defaults(func=cmd_spring_analyse)
     conv = spring_sub.add_parser("convergence", help="mesh-convergence study of one geometry")
     conv.add_argument("geometry", help="TOML file with a [geometry] table, e.g. a spring.toml")
-    conv.add_argument("--out", required=True)
+    conv.add_argument("--out", required=True, help="folder for convergence.json and .png")
     conv.add_argument("--solid", action="store_true", help="also compare with a 3D solid model")
-    conv.add_argument("--json", action="store_true")
+    conv.add_argument("--json", action="store_true", help="print the study as JSON")
     conv.set_defaults(func=cmd_spring_convergence)
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="sea-arm", description=__doc__.splitlines()[0])
-    sub = parser.add_subparsers(dest="command", required=True)
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        release = version("sea-arm")
+    except PackageNotFoundError:  # a source tree, not installed
+        release = "unknown"
+    parser = _Parser(
+        prog="sea-arm",
+        description=__doc__.splitlines()[0],
+        epilog="Results go to runs/ by default; `sea-arm keys SCENARIO` lists every key --set "
+        "takes; each command's --help has the rest.",
+    )
+    parser.add_argument("--version", action="version", version=f"sea-arm {release}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    names = [s.name for s in scenarios.all_scenarios()]
+    scenario_help = f"one of {', '.join(names)}"
     sub.add_parser("list", help="list the scenarios").set_defaults(func=cmd_list)
 
     keys = sub.add_parser(
         "keys", help="every configuration key of a scenario: unit, default, range, source"
     )
-    names = [s.name for s in scenarios.all_scenarios()]
     keys.add_argument("scenario", nargs="?", default="handshake", choices=names,
-                      metavar="SCENARIO",
-                      help=f"one of {', '.join(names)} (default: handshake)")  # fmt: skip
-    keys.add_argument("--json", action="store_true")
+                      metavar="SCENARIO", help=scenario_help + " (default: handshake)")  # fmt: skip
+    keys.add_argument("--json", action="store_true", help="print the table as JSON")
     keys.set_defaults(func=cmd_keys)
 
     run = sub.add_parser("run", help="run one scenario")
-    run.add_argument("scenario")
+    run.add_argument("scenario", choices=names, metavar="SCENARIO", help=scenario_help)
     run.add_argument("--out", help="results folder (default runs/SCENARIO)")
     run.add_argument("--config", help="TOML file laid over the defaults")
     run.add_argument(
@@ -522,11 +544,15 @@ def build_parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("report", help="an HTML report of one run, or runs side by side")
     rep.add_argument("runs", nargs="+", help="run folders")
-    rep.add_argument("--out", help="output file (default DIR/report.html or compare-report.html)")
+    rep.add_argument(
+        "--out",
+        help="output file (default DIR/report.html, or compare-report.html in the folder that "
+        "holds the runs)",
+    )
     rep.set_defaults(func=cmd_report)
 
     comp = sub.add_parser("compare", help="one scenario run several ways, metrics side by side")
-    comp.add_argument("scenario")
+    comp.add_argument("scenario", choices=names, metavar="SCENARIO", help=scenario_help)
     comp.add_argument(
         "--by",
         default="controller",
@@ -535,9 +561,10 @@ def build_parser() -> argparse.ArgumentParser:
         "arm SEA joint in single-joint mode",
     )
     comp.add_argument("--out", help="results folder (default runs/compare-SCENARIO-BY)")
-    comp.add_argument("--set", action="append", metavar="KEY=VALUE")
-    comp.add_argument("--seed", type=int)
-    comp.add_argument("--quiet", action="store_true")
+    comp.add_argument("--set", action="append", metavar="KEY=VALUE",
+                      help="override one key in every run (repeatable)")  # fmt: skip
+    comp.add_argument("--seed", type=int, help="random seed (default 0)")
+    comp.add_argument("--quiet", action="store_true", help="no progress bar and no table")
     comp.set_defaults(func=cmd_compare)
 
     sea = sub.add_parser("seaify", help="turn revolute joints of a URDF into SEAs")
@@ -555,11 +582,12 @@ def build_parser() -> argparse.ArgumentParser:
     sea.set_defaults(func=cmd_seaify)
 
     camp = sub.add_parser("campaign", help="Monte-Carlo safety campaign, resumable")
-    camp.add_argument("scenario", help="handshake")
-    camp.add_argument("--samples", type=int, required=True)
-    camp.add_argument("--seed", type=int, default=0)
+    camp.add_argument("scenario", choices=["handshake"], help="handshake")
+    camp.add_argument("--samples", type=int, required=True, help="people to draw (>= 1)")
+    camp.add_argument("--seed", type=int, default=0, help="population seed (default 0)")
     camp.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
-    camp.add_argument("--backend", default="local", choices=["local", "dask"])
+    camp.add_argument("--backend", default="local", choices=["local", "dask"],
+                      help="local process pool (default) or a Dask cluster")  # fmt: skip
     camp.add_argument(
         "--scheduler",
         help="Dask scheduler address: tls://HOST:PORT (with --tls-*) or tcp://HOST:PORT (plain: "
@@ -576,14 +604,16 @@ def build_parser() -> argparse.ArgumentParser:
         "against the belief: plant_ks_scale, plant_damping_scale, plant_servo_torque_scale, "
         "plant_mass_scale, plant_payload_kg",
     )
-    camp.add_argument("--set", action="append", metavar="KEY=VALUE")
-    camp.add_argument("--out", required=True)
-    camp.add_argument("--quiet", action="store_true")
+    camp.add_argument("--set", action="append", metavar="KEY=VALUE",
+                      help="override one key of the base configuration (repeatable)")  # fmt: skip
+    camp.add_argument("--out", required=True,
+                      help="campaign folder (the same command resumes it)")  # fmt: skip
+    camp.add_argument("--quiet", action="store_true", help="no progress bar")
     camp.set_defaults(func=cmd_campaign)
 
     demo = sub.add_parser("demo", help="run every scenario with its defaults into runs/demo/")
-    demo.add_argument("--out")
-    demo.add_argument("--quiet", action="store_true")
+    demo.add_argument("--out", help="results folder (default runs/demo)")
+    demo.add_argument("--quiet", action="store_true", help="no progress bars and no summaries")
     demo.set_defaults(func=cmd_demo)
 
     val = sub.add_parser(
@@ -598,9 +628,9 @@ def build_parser() -> argparse.ArgumentParser:
     val.set_defaults(func=cmd_validate)
 
     bench = sub.add_parser("bench", help="inner-loop benchmark on the arm at 1 kHz")
-    bench.add_argument("--json", action="store_true")
+    bench.add_argument("--json", action="store_true", help="print the figures as JSON")
     bench.add_argument("--seconds", type=float, default=2.0, help="simulated time per repeat [s]")
-    bench.add_argument("--repeats", type=int, default=7)
+    bench.add_argument("--repeats", type=int, default=7, help="repeats; medians are quoted")
     bench.set_defaults(func=cmd_bench)
     _add_spring_parser(sub)
     return parser

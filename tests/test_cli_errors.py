@@ -37,7 +37,7 @@ CASES = {
     "unknown key": (["run", "bench-fixed", "--set", "controller.nosuch=1"], "nosuch"),
     "missing config": (["run", "bench-fixed", "--config", "missing.toml"], "--config"),
     "config is a folder": (["run", "bench-fixed", "--config", "."], "--config"),
-    "unknown scenario": (["run", "nosuch"], "scenario"),
+    "unknown scenario": (["run", "nosuch"], "nosuch"),
     "campaign of zero": (["campaign", "handshake", "--samples", "0", "--out", "c"], "--samples"),
     "campaign into a file": (["campaign", "handshake", "--samples", "2", "--out", "afile"],
                              "--out"),
@@ -63,3 +63,42 @@ def test_bad_input_is_one_line_and_leaves_nothing(argv, key, tmp_path):
     assert key in lines[0] and "Traceback" not in done.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
     assert (tmp_path / "afile").read_text() == "not a folder"
+
+
+def _parsers(parser):
+    import argparse
+
+    yield parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for child in action.choices.values():
+                yield from _parsers(child)
+
+
+def test_every_option_of_every_command_explains_itself():
+    import argparse
+
+    from sea_arm.cli import build_parser
+
+    parser = build_parser()
+    missing = [
+        f"{p.prog} {a.option_strings or a.dest}"
+        for p in _parsers(parser)
+        for a in p._actions
+        if not isinstance(
+            a, (argparse._HelpAction, argparse._VersionAction, argparse._SubParsersAction)
+        )
+        and not a.help  # fmt: skip
+    ]
+    assert not missing
+    run = next(p for p in _parsers(parser) if p.prog == "sea-arm run")
+    assert "bench-fixed" in run.format_help()  # the scenarios are listed
+
+
+def test_version_and_no_banner():
+    done = subprocess.run([sys.executable, "-m", "sea_arm.cli", "--version"], capture_output=True,
+                          text=True, timeout=60)  # fmt: skip
+    assert done.returncode == 0 and done.stdout.startswith("sea-arm ")
+    listed = subprocess.run([sys.executable, "-m", "sea_arm.cli", "list"], capture_output=True,
+                            text=True, timeout=60)  # fmt: skip
+    assert "pybullet build time" not in listed.stdout + listed.stderr

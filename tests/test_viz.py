@@ -4,7 +4,6 @@ results that survive a viewer failure."""
 from __future__ import annotations
 
 import os
-import shutil
 import signal
 import socket
 import subprocess
@@ -21,8 +20,7 @@ from sea_arm.model import RobotModel
 from sea_arm.presets import ROBOTS
 from sea_arm.runner import build_config, run_scenario
 from sea_arm.viz.scene import ARROW_M_PER_N, SHELL_SHOWN, RunScene, urdf_visuals
-
-CHROMIUM = shutil.which("chromium")
+from tests.conftest import chromium_screenshot
 
 
 @pytest.fixture(scope="module")
@@ -204,40 +202,12 @@ def live_path():
     return Path(("meshcat", "probe"))
 
 
-def _screenshot(page, png, budget_ms, profile):
-    subprocess.run(
-        [
-            CHROMIUM,
-            "--headless",
-            "--no-sandbox",
-            "--enable-unsafe-swiftshader",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            "--no-first-run",
-            f"--user-data-dir={profile}",
-            "--window-size=640,480",
-            f"--virtual-time-budget={budget_ms}",
-            f"--screenshot={png}",
-            f"file://{page}",
-        ],
-        check=True,
-        capture_output=True,
-        timeout=120,
-    )
-    from PIL import Image
-
-    return np.asarray(Image.open(png).convert("RGB")).astype(int)
-
-
 def test_replay_in_a_real_browser(hold_run, tmp_path):
-    if CHROMIUM is None:
-        if os.environ.get("CI"):
-            pytest.fail("chromium is missing in CI: .ci/run installs it")
-        pytest.skip("chromium is not installed (apt-get install chromium)")
     out, _ = hold_run
-    early = _screenshot(out / "replay.html", tmp_path / "early.png", 400, tmp_path / "p1")
-    late = _screenshot(out / "replay.html", tmp_path / "late.png", 2500, tmp_path / "p2")
+    early = chromium_screenshot(out / "replay.html", tmp_path / "early.png", tmp_path / "p1",
+                                budget_ms=400)  # fmt: skip
+    late = chromium_screenshot(out / "replay.html", tmp_path / "late.png", tmp_path / "p2",
+                               budget_ms=2500)  # fmt: skip
     # meshcat's background is a blue gradient: the robot is the grey (printed) and dark pixels
     robot = lambda img: (np.abs(img[:, :, 0] - img[:, :, 2]) < 40) & (img[:, :, 1] > 60)  # noqa: E731
     assert robot(early).sum() > 2000 and robot(late).sum() > 2000  # the arm and torso are drawn
