@@ -26,7 +26,7 @@ import pybullet as pb
 from .armature import RotorArmature
 from .config import Config
 from .controller import HybridCommand, HybridInputs, HybridParams, HybridState, hybrid_step
-from .errors import ConfigError, ModelError
+from .errors import ConfigError, ModelError, SeaArmError
 from .estimator import InteractionEstimator
 from .model import PyBulletJointMap, RobotModel
 from .presets import DYNAMIXEL
@@ -120,6 +120,7 @@ class SeaRobot:
         self.sea_names = [sea.name for sea in model.seas]
         # servo joints without a [servos.NAME] table are the user's: read, never driven
         self.servo_names = [n for n in model.servo_joints if n in config.servos]
+        self._servo_set = set(self.servo_names)
         self.unmanaged = [
             model.servo_joints[n] for n in model.servo_joints if n not in config.servos
         ]
@@ -175,6 +176,7 @@ class SeaRobot:
         self._configure_pybullet()
         self._configure_armature(armature)
         self.step_count = 0
+        self.is_reset = False  # step() needs a reset() first
         self.last_commands: dict[str, HybridCommand] = {}
         self.last_readings: dict[str, JointReading] = {}
         self.last_tau_interaction: dict[str, float] = {}
@@ -468,6 +470,7 @@ class SeaRobot:
     def reset(self, arm_angles: dict[str, float]) -> None:
         """Put the arm at rest at ``arm_angles`` {servo name: rad}, springs at their gravity
         deflection, servos at the static error that holds the load; reset every controller."""
+        self._check_angles("arm_angles", arm_angles, limits=True)
         if self.unmanaged:
             self.measure()  # the user's joints enter the gravity model where they are now
         self._ff_deflection = [0.0] * len(self.model.seas)  # cold start: resets are repeatable
@@ -509,6 +512,7 @@ class SeaRobot:
         self.hold_angles = dict(arm_angles)
         self.last_commands = {}
         self.step_count = 0
+        self.is_reset = True
         self.estimator.reset()
         self.measure()
 
@@ -608,13 +612,36 @@ class SeaRobot:
             physicsClientId=self.client_id,
         )
 
+    def _check_angles(self, key: str, angles: dict[str, float], limits: bool) -> None:
+        """Names that are servo joints, finite angles (and, with ``limits``, inside the URDF's
+        limits) [rad], or a one-line error."""
+        for name, value in angles.items():
+            if name not in self._servo_set:
+                names = ", ".join(self.servo_names)
+                raise ConfigError(f"{key}[{name!r}]", value, f"a servo joint: one of {names}")
+            if not (isinstance(value, (int, float)) and math.isfinite(value)):
+                raise ConfigError(f"{key}[{name!r}]", value, "a finite angle [rad]")
+            if limits:
+                lower, upper = self.model.position_limits[self.model.servo_joints[name]]
+                if not lower - 1e-9 <= value <= upper + 1e-9:
+                    raise ConfigError(f"{key}[{name!r}]", value,
+                                      f"an angle within the joint's limits [{lower:.4g}, "
+                                      f"{upper:.4g}] rad")  # fmt: skip
+
     def step(
         self, references: dict[str, float] | None = None, velocities: dict[str, float] | None = None
     ) -> bool:
         """Call before each ``stepSimulation``: runs the controllers when a controller period
         starts (returns True then) and applies the actuator torques."""
+        if not self.is_reset:
+            raise SeaArmError(
+                "SeaRobot.step() before reset(): call robot.reset({joint: angle}) once first "
+                "(it puts the arm at rest and starts the controllers)"
+            )
         tick = self.step_count % self.control_period_steps == 0
         if tick:
+            if references and not self._servo_set.issuperset(references):
+                self._check_angles("references", references, limits=False)
             self.control(references or {}, velocities)
         self.apply_actuators()
         self.step_count += 1

@@ -87,3 +87,26 @@ def chromium_screenshot(page, png, profile, size=(640, 480), budget_ms=1000):
         check=True, capture_output=True, timeout=120,
     )  # fmt: skip
     return np.asarray(Image.open(png).convert("RGB")).astype(int)
+
+
+def _checkout_files() -> set[str]:
+    """Files in the checkout, ignored ones included (results under runs/ would be), without
+    caches."""
+    import subprocess
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    done = subprocess.run(["git", "status", "--porcelain", "--ignored", "--untracked-files=all"],
+                          cwd=root, capture_output=True, text=True)  # fmt: skip
+    if done.returncode != 0:  # not a git checkout (an sdist): nothing to compare
+        return set()
+    skip = ("__pycache__", ".pytest_cache", ".egg-info", ".venv/", ".ruff_cache", ".hypothesis")
+    return {line for line in done.stdout.splitlines() if not any(s in line for s in skip)}
+
+
+@pytest.fixture(scope="session", autouse=True)
+def tests_never_write_into_the_checkout():
+    before = _checkout_files()
+    yield
+    added = sorted(_checkout_files() - before)
+    assert not added, f"the tests wrote into the checkout: {added[:10]}"

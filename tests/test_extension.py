@@ -283,3 +283,36 @@ def test_presets_are_consistent():
         assert preset.spring.tau0_nm < preset.servo.max_torque_nm, name
     assert PRESETS["mx28-tpu"].spring.ks_nm_per_deg == 0.066
     assert ControllerConfig().mode == "sea-hybrid"
+
+
+def test_attach_api_errors_are_clear(tmp_path):
+    """step() before reset(), an unknown joint name and an angle outside the joint's limits each
+    get one clear error."""
+    import pybullet as pb
+
+    from sea_arm import attach, seaify
+    from sea_arm.errors import ConfigError, SeaArmError
+    import pybullet_data
+
+    urdf = tmp_path / "kuka_sea.urdf"
+    kuka = f"{pybullet_data.getDataPath()}/kuka_iiwa/model.urdf"
+    seaify(kuka, {"lbr_iiwa_joint_4": "mx106-full"}, urdf)
+    client = pb.connect(pb.DIRECT)
+    try:
+        pb.setTimeStep(0.001, physicsClientId=client)
+        pb.setGravity(0, 0, -9.81, physicsClientId=client)
+        body = pb.loadURDF(str(urdf), useFixedBase=True, flags=pb.URDF_USE_INERTIA_FROM_FILE,
+                           physicsClientId=client)  # fmt: skip
+        robot = attach(client, body, urdf)
+        with pytest.raises(SeaArmError, match=r"step\(\) before reset\(\)"):
+            robot.step({})
+        with pytest.raises(ConfigError, match="'elbw'.*a servo joint"):
+            robot.reset({"elbw": 0.3})
+        with pytest.raises(ConfigError, match="within the joint's limits"):
+            robot.reset({"lbr_iiwa_joint_4": 12.0})
+        robot.reset({"lbr_iiwa_joint_4": -1.0})
+        with pytest.raises(ConfigError, match="references\\['nope'\\]"):
+            robot.step({"nope": 0.0})
+        assert robot.step({"lbr_iiwa_joint_4": -1.0}) is True
+    finally:
+        pb.disconnect(client)
