@@ -97,6 +97,9 @@ class TipPush(ExternalLoad):
     arm_joint: str = ""  # the SEA whose arm angle the hand follows ("kind=hand")
     last_force_n: float = 0.0  # the force applied in the last step [N], signed
     peak_force_n: float = 0.0  # its largest magnitude over every step [N]
+    # the last step's force vector and point of application, world [N, m] (for replays)
+    last_force: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    last_point: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self):
         if self.kind not in PUSH_KINDS:
@@ -132,10 +135,12 @@ class TipPush(ExternalLoad):
             self.last_force_n = magnitude
             self.peak_force_n = max(self.peak_force_n, abs(magnitude))
             if magnitude == 0.0:
+                self.last_force = (0.0, 0.0, 0.0)
                 return
         elif not any(p.start_s < time_s < p.end_s for p in self.pushes):
             self._contact.clear()
             self.last_force_n = 0.0
+            self.last_force = (0.0, 0.0, 0.0)
             return
         cid, body = sim.client_id, sim.body_id
         _, origin, axis = joint_axis_in_world(sim, self.joint)
@@ -149,7 +154,15 @@ class TipPush(ExternalLoad):
             self.last_force_n = magnitude
             self.peak_force_n = max(self.peak_force_n, abs(magnitude))
         force = tuple(magnitude * v / norm for v in tangent)
+        self.last_force, self.last_point = force, tuple(tip)
         pb.applyExternalForce(body, link, force, tip, pb.WORLD_FRAME, physicsClientId=cid)
 
     def record(self, recorder) -> None:
         recorder.add("push_applied_force_n", self.last_force_n)
+        # the push drawn in replays as the social scenarios' person is: the force at the tip
+        touching = any(self.last_force)
+        for axis, f, x in zip("xyz", self.last_force, self.last_point, strict=True):
+            recorder.add(f"human.force_{axis}", f)
+            recorder.add(f"human.point_{axis}", x)
+            recorder.add(f"human.body_{axis}", x if touching else 5.0)  # parked when not pushing
+        recorder.add("human.touching", float(touching))

@@ -33,6 +33,7 @@ SHELL_SHOWN, SHELL_HIDDEN = [1.1, 1.1, 1.1], [1e-3, 1e-3, 1e-3]  # the red shell
 COLOR_ARROW = 0xE6A020
 COLOR_PERSON = 0xE8B896
 ARROW_M_PER_N = 0.02  # arrow length per newton of force [m/N]
+ARROW_MIN_M = 0.03  # an acting force's arrow is at least this long, to be seen at any scale [m]
 ARROW_RADIUS_M = 0.006
 DISPLAY_FPS = 25  # replay frame rate: the 100 Hz log sub-sampled
 CAMERA_TARGET_M = {
@@ -41,6 +42,9 @@ CAMERA_TARGET_M = {
     "sea_rig": (0.0, -0.1, 0.3),
 }
 CAMERA_OFFSET = [0.75, 0.2, -0.75]  # from the target, in meshcat's y-up camera frame [m]
+# the bench and rig: their arm swings on the -y side of the stand, 0.15 m long: look at it from
+# there, close (camera frame (x, y, z) = world (x, z, -y))
+CAMERA_OFFSETS = {"sea_bench": [0.12, 0.08, 0.5], "sea_rig": [0.12, 0.08, 0.5]}
 
 
 class RecordingWindow:
@@ -69,8 +73,9 @@ class RecordingWindow:
         if self.live is not None:
             self.live.send(command)
 
-    def static_html(self) -> str:
-        """A standalone page with the scene and its animation (meshcat's own template)."""
+    def static_html(self, overlay: str = "") -> str:
+        """A standalone page with the scene and its animation (meshcat's own template), and
+        ``overlay`` (HTML drawn over the scene, with scripts that may use ``viewer``)."""
         commands = ""
         for node in walk(self.tree):
             if node.object is not None:
@@ -90,7 +95,9 @@ class RecordingWindow:
             + "</script><script>var viewer = new MeshCat.Viewer("
             + 'document.getElementById("meshcat-pane"));'
             + commands
-            + "</script><style>body {margin: 0;} #meshcat-pane {width: 100vw; height: 100vh;"
+            + "</script>"
+            + overlay
+            + "<style>body {margin: 0;} #meshcat-pane {width: 100vw; height: 100vh;"
             " overflow: hidden;}</style></body></html>\n"
         )
 
@@ -189,7 +196,7 @@ def arrow_transform(point, force) -> tuple[np.ndarray, float]:
     force = np.asarray(force, dtype=float)
     magnitude = float(np.linalg.norm(force))
     transform = np.eye(4)
-    length = max(magnitude * ARROW_M_PER_N, 1e-6)
+    length = max(magnitude * ARROW_M_PER_N, ARROW_MIN_M) if magnitude > 1e-9 else 1e-6
     if magnitude > 1e-9:
         y = force / magnitude
         helper = np.array([1.0, 0.0, 0.0]) if abs(y[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
@@ -234,7 +241,8 @@ class RunScene:
         shift[:3, 3] = -np.asarray(CAMERA_TARGET_M.get(self.model.model.name, (0.0, 0.0, 0.5)))
         self.vis[ROOT].set_transform(shift)
         # the camera object lives in a y-up frame: (x, y, z) here is (x, z, -y) in the world
-        self.vis["/Cameras/default/rotated/<object>"].set_property("position", CAMERA_OFFSET)
+        offset = CAMERA_OFFSETS.get(self.model.model.name, CAMERA_OFFSET)
+        self.vis["/Cameras/default/rotated/<object>"].set_property("position", offset)
         self.vis["/Grid"].set_property("visible", False)
         self.vis["/Axes"].set_property("visible", False)
         for k, visual in enumerate(self.visuals):
@@ -309,11 +317,35 @@ class RunScene:
                     at["person"]["body"].set_transform(person[1])
         return animation
 
+    def overlay(self) -> str:
+        """The replay's legend and time readout (the animation's clock, in run seconds)."""
+        duration = float(self.log["time_s"][-1])
+        items = [f'<span style="color:#{COLOR_COMPENSATION:06x}">&#9632;</span> a link turns red '
+                 "while its SEA is in torque compensation"]  # fmt: skip
+        if self.has_person:
+            items.append(
+                f'<span style="color:#{COLOR_ARROW:06x}">&#9632;</span> arrow: the person\'s force '
+                f"on the arm, ending where it acts ({ARROW_M_PER_N * 100:g} cm per N, at least "
+                f"{ARROW_MIN_M * 100:g} cm)"
+            )
+            items.append(f'<span style="color:#{COLOR_PERSON:06x}">&#9679;</span> the person')
+        rows = "".join(f"<div>{item}</div>" for item in items)
+        return (
+            '<div id="sea-arm-overlay" style="position:absolute;left:10px;top:10px;'
+            "background:rgba(255,255,255,0.85);padding:6px 10px;font:13px sans-serif;"
+            'border-radius:4px;max-width:420px"><div id="sea-arm-time" '
+            f'style="font-weight:bold">t = 0.00 s of {duration:.2f} s</div>{rows}</div>'
+            "<script>(function tick(){var a=viewer.animator;var t=a&&a.mixer?a.mixer.time:0;"
+            f"t=Math.min(t,{duration:.3f});document.getElementById('sea-arm-time').textContent="
+            f"'t = '+t.toFixed(2)+' s of {duration:.2f} s';requestAnimationFrame(tick);}})();"
+            "</script>"
+        )
+
     def write_replay(self, path) -> int:
         """Write the standalone replay page; returns its size [bytes]."""
         self.build()
         self.vis.set_animation(self.animation(), play=True, repetitions=1)
-        html = self.window.static_html()
+        html = self.window.static_html(self.overlay())
         with open(path, "w") as handle:
             handle.write(html)
         return len(html.encode())
