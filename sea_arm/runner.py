@@ -63,6 +63,12 @@ def build_config(
             raise ConfigError("robot", layer["robot"], f"'{robot}' for {scenario_name}")
         config = merge(config, layer)
     check_ranges(config)
+    whole = getattr(config.scenario, "check_whole", None)  # checks across the scenario's keys
+    if whole is not None:
+        try:
+            whole()
+        except ConfigError as err:
+            raise err.prefixed("scenario") from None
     return config
 
 

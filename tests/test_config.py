@@ -47,7 +47,7 @@ def test_threshold_above_servo_maximum_names_the_servo_limit():
 
 def test_unknown_scenario_and_missing_config_file(tmp_path, capsys):
     assert main(["run", "no-such-scenario"]) == 2
-    assert "scenario='no-such-scenario'" in capsys.readouterr().err
+    assert "'no-such-scenario'" in capsys.readouterr().err
     assert main(["run", "arm-hold", "--config", str(tmp_path / "missing.toml")]) == 2
     assert "missing.toml" in capsys.readouterr().err
 

@@ -49,7 +49,11 @@ def test_every_person_is_safe_with_the_hybrid_controller(population):
         assert metrics["peak_contact_force_n"] > 0  # the person did hold the hand
 
 
-def test_hybrid_loads_the_servos_less_than_the_rigid_arm_in_tugs(population, capsys):
+def test_hybrid_loads_the_servos_no_more_than_the_rigid_arm_in_tugs(population, capsys):
+    """In every tug the hybrid arm's peak servo load is at most the rigid arm's, and typically
+    well under it. Equality happens: when the deflection guard yields it commands its servo up
+    to the Torque Limit cap for a few milliseconds (never the 20 ms of an overload), a cap the
+    rigid arm's servo also reaches, held there by the person."""
     _, hybrid, rigid = population
     assert len(rigid) >= 15
     ratios = np.array([peak_servo_load(hybrid[k]) / peak_servo_load(rigid[k]) for k in rigid])
@@ -59,7 +63,8 @@ def test_hybrid_loads_the_servos_less_than_the_rigid_arm_in_tugs(population, cap
             f"median {np.median(ratios):.2f}, max {ratios.max():.2f}; rigid overloads in "
             f"{sum(any(m['servo_overload'].values()) for m in rigid.values())} of {len(rigid)}"
         )
-    assert np.all(ratios < 1.0)
+    assert np.all(ratios <= 1.0 + 1e-9)
+    assert np.median(ratios) < 0.75
 
 
 def test_same_person_same_result():

@@ -73,7 +73,7 @@ def test_run_writes_replay_and_report(hold_run):
     replay = (out / "replay.html").read_text()
     assert "MeshCat.Viewer" in replay and "handle_command_bytearray" in replay
     report = (out / "report.html").read_text()
-    assert 'href="replay.html"' in report and "iso15066.margin" in report
+    assert 'src="./replay.html"' in report and "iso15066.margin" in report
     assert 'class="ok"' in report  # the ISO margins are coloured
     size = (out / "replay.html").stat().st_size
     assert size < 3_000_000  # sub-sampled to 25 fps

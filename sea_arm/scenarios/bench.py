@@ -62,8 +62,14 @@ def first_time_within(t, error_deg, t_from, band_deg) -> float | None:
     return float(t[last_outside + 1] - t_from)
 
 
+class _PushLists:
+    def check_whole(self) -> None:
+        """Checks across keys, once every layer of the configuration is in (build_config)."""
+        _check_pushes(self)
+
+
 @dataclass(frozen=True)
-class FixedParams:
+class FixedParams(_PushLists):
     reference_deg: float = 90.0  # arm horizontal: the largest gravity load on the spring
     duration_s: float = 12.0
     # Pushes at the 0.15 m tip: +-0.6 N is 0.09 N m (below tau0 = 0.2 N m), +-2.5 N is 0.375 N m.
@@ -86,7 +92,6 @@ class FixedParams:
         _check(0 <= self.force_jitter_fraction < 1, "force_jitter_fraction",
                self.force_jitter_fraction, "in [0, 1)")  # fmt: skip
         _check_push_kind(self)
-        _check_pushes(self)
 
 
 def _check_pushes(p) -> None:
@@ -129,7 +134,7 @@ class SineParams:
 
 
 @dataclass(frozen=True)
-class SineDisturbedParams(SineParams):
+class SineDisturbedParams(SineParams, _PushLists):
     center_deg: float = 150.0
     amplitude_deg: float = 45.0  # tops out at 195 deg, 15 deg under the 210 deg limit
     duration_s: float = 8.0
@@ -150,7 +155,6 @@ class SineDisturbedParams(SineParams):
     def __post_init__(self):
         super().__post_init__()
         _check_push_kind(self)
-        _check_pushes(self)
 
 
 def _pushes(config: Config):
