@@ -289,10 +289,10 @@ def test_attach_api_errors_are_clear(tmp_path):
     """step() before reset(), an unknown joint name and an angle outside the joint's limits each
     get one clear error."""
     import pybullet as pb
+    import pybullet_data
 
     from sea_arm import attach, seaify
     from sea_arm.errors import ConfigError, SeaArmError
-    import pybullet_data
 
     urdf = tmp_path / "kuka_sea.urdf"
     kuka = f"{pybullet_data.getDataPath()}/kuka_iiwa/model.urdf"
