@@ -142,7 +142,13 @@ KEYS: dict[str, Key] = {
     "controller.gravity_feedforward": Key("-", "pre-deflect springs and servos by gravity"),
     "controller.velocity_feedforward": Key("-", "lead the goal by the servo's time constant"),
     "servos.*.model": Key("-", "Dynamixel model", DATASHEET, choices=("MX-28", "MX-64", "MX-106")),
-    "servos.*.supply_v": Key("V", "supply voltage", DATASHEET + ": the model's operating range"),
+    "servos.*.supply_v": Key(
+        "V",
+        "supply voltage",
+        DATASHEET + ": MX series 10-14.8 V (each model's own range checked too)",
+        10.0,
+        14.8,
+    ),  # fmt: skip
     "servos.*.torque_limit": Key(
         "-", "Torque Limit register (cap = stall x limit / 1023)", DATASHEET, 1, 1023
     ),  # fmt: skip

@@ -253,7 +253,7 @@ def run_fixed(config: Config, progress=None) -> ScenarioResult:
     metrics["joint"] = j
     metrics.update({key: values.get(j) for key, values in peaks.items()})
     metrics.update(held_joint_motion(log, subject))
-    figure = _figure_fixed(log, j, reference, tau0)
+    figure = _figure_fixed(log, j, reference, None if config.controller.mode == "rigid" else tau0)
     return ScenarioResult(metrics, full_log, {"fixed_reference": figure})
 
 
@@ -338,7 +338,7 @@ def run_sine(config: Config, progress=None) -> ScenarioResult:
         **{key: values.get(j) for key, values in peaks.items()},
         **held_joint_motion(log, subject),
     }
-    tau0 = config.springs[j].tau0_nm
+    tau0 = None if config.controller.mode == "rigid" else config.springs[j].tau0_nm
     if not disturbed:
         metrics["tracking_rms_deg"] = float(np.degrees(np.sqrt(np.mean((arm - ref)[tracked] ** 2))))
         metrics["phase_lag_deg"] = phase_lag_deg(t[tracked], ref[tracked], arm[tracked], omega)
@@ -369,7 +369,14 @@ def _shade_compensation(ax, t, mode):
 
 
 def _torque_panel(ax, log, j, tau0):
+    """The estimate against +-tau0 (``tau0`` None: a rigid run, which has no estimate)."""
     t = log["time_s"]
+    if tau0 is None:
+        ax.text(0.5, 0.5, "rigid: the spring is locked, there is no interaction estimate",
+                ha="center", va="center", transform=ax.transAxes, color="0.4")  # fmt: skip
+        ax.set_xlabel("time [s]")
+        ax.set_yticks([])
+        return
     ax.plot(t, log[f"{j}.tau_interaction_nm"], label="interaction torque estimate")
     ax.axhline(tau0, color="k", ls="--", lw=0.8, label=f"+-tau0 = {tau0:g} N m")
     ax.axhline(-tau0, color="k", ls="--", lw=0.8)
