@@ -103,55 +103,90 @@ class AxisTorque(ExternalLoad):
 
 class Recorder:
     """Log of a run at ``log.rate_hz``: time and, per joint, angles, torques, references and
-    mode."""
+    mode. Rows are kept as lists (one per logged instant, the columns fixed by the first row)
+    and turned into arrays once, at the end."""
 
     def __init__(self):
-        self.columns: dict[str, list[float]] = {}
+        self._keys: list[str] | None = None  # the columns, known after the first row
+        self._load_keys: list[str] = []
+        self._rows: list[list[float]] = []
+        self._row: list[float] = []
+        self._plan = None  # per servo joint: what a row reads, built on the first row
+        self._table = None  # (rows, columns) of the last arrays()
 
     def add(self, key: str, value: float) -> None:
-        self.columns.setdefault(key, []).append(value)
+        """One more value of the current row (loads log themselves through this)."""
+        self._row.append(value)
+        if self._keys is None:
+            self._load_keys.append(key)
+
+    def _plan_for(self, robot) -> list[tuple]:
+        plan = []
+        seas = {s.name: s for s in robot.model.seas}
+        for name in robot.servo_names:
+            sea = seas.get(name) if name in robot.springs else None
+            plan.append((name, robot.model.servo_joints[name], sea.spring if sea else None,
+                         robot.plant_springs.get(name)))  # fmt: skip
+        return plan
+
+    def _robot_keys(self, plan) -> list[str]:
+        keys = ["time_s", "controller_tick"]
+        for name, _, spring_joint, _ in plan:
+            keys += [f"{name}.{k}" for k in ("arm_rad", "motor_rad", "reference_rad",
+                     "reference_modified_rad", "goal_rad", "mode", "servo_torque_nm")]  # fmt: skip
+            if spring_joint is not None:
+                keys += [f"{name}.spring_rad", f"{name}.spring_torque_nm",
+                         f"{name}.tau_interaction_nm"]  # fmt: skip
+        return keys
 
     def record(self, sim: Simulation, references: dict[str, float], tick: bool = True) -> None:
         """One row; ``tick``: a controller period started in this step (the measurements and
         commands are fresh; between periods they are the last period's)."""
         robot = sim.robot
+        if self._plan is None:
+            self._plan = self._plan_for(robot)
         positions = robot.joint_positions()
         arm = robot.arm_angles(positions)
         torques = robot.servo_torques()
-        self.add("time_s", sim.time_s)
-        self.add("controller_tick", float(tick))
-        for name in robot.servo_names:
-            command = robot.last_commands.get(name)
-            reading = robot.last_readings[name]
-            self.add(f"{name}.arm_rad", arm[name])
-            self.add(f"{name}.motor_rad", positions[robot.model.servo_joints[name]])
-            self.add(
-                f"{name}.reference_rad", references.get(name, robot.hold_angles.get(name, 0.0))
-            )
-            self.add(
-                f"{name}.reference_modified_rad",
-                command.reference_modified_rad if command else math.nan,
-            )
-            self.add(f"{name}.goal_rad", command.goal_rad if command else math.nan)
-            self.add(f"{name}.mode", float(command.compensating) if command else 0.0)
-            self.add(f"{name}.servo_torque_nm", torques[name])
-            if name in robot.springs:
-                sea = next(s for s in robot.model.seas if s.name == name)
-                deflection = positions[sea.spring]
-                self.add(f"{name}.spring_rad", deflection)
+        commands, readings, hold = robot.last_commands, robot.last_readings, robot.hold_angles
+        nan = math.nan
+        row = [sim.time_s, 1.0 if tick else 0.0]
+        for name, motor, spring_joint, plant_spring in self._plan:
+            command = commands.get(name)
+            reference = references.get(name)
+            if reference is None:
+                reference = hold.get(name, 0.0)
+            if command is None:
+                row += (arm[name], positions[motor], reference, nan, nan, 0.0, torques[name])
+            else:
+                row += (arm[name], positions[motor], reference, command.reference_modified_rad,
+                        command.goal_rad, 1.0 if command.compensating else 0.0,
+                        torques[name])  # fmt: skip
+            if spring_joint is not None:
+                deflection = positions[spring_joint]
                 # the plant's elastic torque (the estimator's belief is tau_interaction_nm)
-                spring = robot.plant_springs[name]
-                self.add(f"{name}.spring_torque_nm", -spring.torque(deflection, 0.0))
-                self.add(f"{name}.tau_interaction_nm", reading.tau_interaction_nm)
-
+                row += (deflection, -plant_spring.torque(deflection, 0.0),
+                        readings[name].tau_interaction_nm)  # fmt: skip
+        self._row = row
         for load in sim.loads:
             record = getattr(load, "record", None)
             if record is not None:
                 record(self)
+        if self._keys is None:
+            self._keys = self._robot_keys(self._plan) + self._load_keys
+        if len(row) != len(self._keys):
+            raise RuntimeError(f"log row of {len(row)} values for {len(self._keys)} columns")
+        self._rows.append(row)
 
     def arrays(self) -> dict[str, np.ndarray]:
         """Every row, at ``log.rate_hz``."""
-        return {k: np.asarray(v, dtype=float) for k, v in self.columns.items()}
+        if self._keys is None:
+            return {}
+        if self._table is None or self._table[0] != len(self._rows):
+            table = np.asarray(self._rows, dtype=float).reshape(len(self._rows), len(self._keys))
+            self._table = (len(self._rows), {key: table[:, k].copy()
+                                             for k, key in enumerate(self._keys)})  # fmt: skip
+        return dict(self._table[1])
 
     def controller_arrays(self) -> dict[str, np.ndarray]:
         """The rows of the controller periods only: what metrics are computed from, so that

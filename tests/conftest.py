@@ -100,8 +100,13 @@ def _checkout_files() -> set[str]:
                           cwd=root, capture_output=True, text=True)  # fmt: skip
     if done.returncode != 0:  # not a git checkout (an sdist): nothing to compare
         return set()
-    skip = ("__pycache__", ".pytest_cache", ".egg-info", ".venv/", ".ruff_cache", ".hypothesis")
-    return {line for line in done.stdout.splitlines() if not any(s in line for s in skip)}
+    skip = ("__pycache__", ".pytest_cache", ".egg-info", ".venv", ".ruff_cache", ".hypothesis")
+    # new files only (untracked or ignored): a developer may edit tracked files meanwhile
+    return {
+        line
+        for line in done.stdout.splitlines()
+        if line[:2] in ("??", "!!") and not any(s in line for s in skip)
+    }
 
 
 @pytest.fixture(scope="session", autouse=True)

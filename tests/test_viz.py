@@ -19,7 +19,7 @@ from sea_arm.cli import main
 from sea_arm.model import RobotModel
 from sea_arm.presets import ROBOTS
 from sea_arm.runner import build_config, run_scenario
-from sea_arm.viz.scene import ARROW_M_PER_N, SHELL_SHOWN, RunScene, urdf_visuals
+from sea_arm.viz.scene import ARROW_M_PER_N, ARROW_MIN_M, SHELL_SHOWN, RunScene, urdf_visuals
 from tests.conftest import chromium_screenshot
 
 
@@ -63,8 +63,10 @@ def test_arrow_follows_the_force_log(hold_run):
     lengths = np.array([v[1] for v in clip.tracks["scale"].values])
     force = np.stack([log[f"human.force_{a}"] for a in "xyz"], axis=1)[:: scene.stride]
     touching = log["human.touching"][:: scene.stride] > 0
-    expected = np.where(touching, np.linalg.norm(force, axis=1), 0.0) * ARROW_M_PER_N
-    np.testing.assert_allclose(lengths, np.maximum(expected, 1e-6), rtol=1e-9)
+    magnitude = np.where(touching, np.linalg.norm(force, axis=1), 0.0)
+    # 2 cm per newton, never shorter than ARROW_MIN_M while a force acts (visible at any scale)
+    expected = np.where(magnitude > 1e-9, np.maximum(magnitude * ARROW_M_PER_N, ARROW_MIN_M), 1e-6)
+    np.testing.assert_allclose(lengths, expected, rtol=1e-9)
     assert lengths.max() > 0.05  # the person pulled
 
 
