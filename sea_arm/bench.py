@@ -8,9 +8,12 @@ interleaved repeat by repeat so that machine noise hits both alike; the figures 
   ``stepSimulation``: what every scenario pays per physics step;
 - ``env_steps_per_s``: ``sea_arm/Handshake-v0`` steps (one controller period, 10 physics steps,
   each) per second of wall time, zero actions, median of the repeats;
-- ``campaign_runs_per_min_1_worker`` / ``_2_workers``: handshake campaign throughput;
+- ``campaign_runs_per_min_1_worker`` / ``_2_workers``: handshake campaign throughput, exact
+  fidelity (1 kHz); ``campaign_fast_*`` the same with ``--fidelity fast`` (named in
+  ``campaign_fast_settings``), ``campaign_scaling_2_workers`` = 2 workers / 1 worker (exact);
 - ``overhead_ratio`` = full / raw;
-- ``realtime_factor`` = simulated time / wall time of the full loop.
+- ``realtime_factor`` = simulated time / wall time of the full loop (``realtime_factor_fast``:
+  the same loop at the fast fidelity's physics rate).
 """
 
 from __future__ import annotations
@@ -66,6 +69,12 @@ def run_benchmark(seconds: float = 2.0, repeats: int = 7) -> dict[str, float]:
             raw_runs.append(_time_raw(raw_sim, steps))
             full_runs.append(_time_full(full_sim, steps))
     raw, full = statistics.median(raw_runs), statistics.median(full_runs)
+    fast_config = _fast_config()
+    with Simulation(fast_config) as fast_sim:
+        fast_sim.reset(POSE)
+        fast_steps = round(seconds * fast_config.physics.rate_hz)
+        _time_full(fast_sim, 200)
+        fast = statistics.median(_time_full(fast_sim, fast_steps) for _ in range(repeats))
     env_rate = statistics.median(_env_steps_per_s(seconds) for _ in range(max(1, repeats // 2)))
     return {
         "physics_rate_hz": config.physics.rate_hz,
@@ -76,24 +85,42 @@ def run_benchmark(seconds: float = 2.0, repeats: int = 7) -> dict[str, float]:
         "full_step_us": round(full, 2),
         "overhead_ratio": round(full / raw, 3),
         "realtime_factor": round(1e6 / (full * config.physics.rate_hz), 1),
+        "realtime_factor_fast": round(1e6 / (fast * fast_config.physics.rate_hz), 1),
         "env_steps_per_s": round(env_rate, 0),
         **_campaign_rates(),
     }
 
 
+def _fast_config():
+    from .campaign import FIDELITIES
+    from .config import merge, parse_set
+
+    config = default_config("arm")
+    for item in FIDELITIES["fast"]:
+        config = merge(config, parse_set(item))
+    return config
+
+
 def _campaign_rates(samples: int = 16) -> dict:
-    """Handshake campaign runs per minute with 1 and 2 local workers (worlds built included)."""
+    """Handshake campaign runs per minute with 1 and 2 local workers (worlds built included),
+    at both fidelities."""
     import tempfile
 
-    from .campaign import run_campaign
+    from .campaign import FIDELITIES, run_campaign
 
     out = {}
-    for workers in (1, 2):
-        with tempfile.TemporaryDirectory() as folder:
-            summary = run_campaign("handshake", samples, 0, folder, workers=workers)
-        out[f"campaign_runs_per_min_{workers}_worker{'s' if workers > 1 else ''}"] = summary[
-            "runs_per_minute"
-        ]
+    for fidelity, prefix in (("exact", "campaign"), ("fast", "campaign_fast")):
+        for workers in (1, 2):
+            with tempfile.TemporaryDirectory() as folder:
+                summary = run_campaign(
+                    "handshake", samples, 0, folder, workers=workers, fidelity=fidelity
+                )
+            key = f"{prefix}_runs_per_min_{workers}_worker{'s' if workers > 1 else ''}"
+            out[key] = summary["runs_per_minute"]
+    out["campaign_fast_settings"] = " ".join(FIDELITIES["fast"])
+    out["campaign_scaling_2_workers"] = round(
+        out["campaign_runs_per_min_2_workers"] / out["campaign_runs_per_min_1_worker"], 2
+    )
     return out
 
 

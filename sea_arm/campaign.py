@@ -35,6 +35,18 @@ from .population import RANGES, Person, peak_servo_load, verdict
 from .runner import _jsonable
 
 SCENARIOS = ("handshake",)  # campaigns draw people for these scenarios
+# How exactly each sample is simulated (``--fidelity``), as settings laid under ``--set``:
+# - exact: the reference model, physics at 1 kHz;
+# - fast: physics at 500 Hz (five steps per 100 Hz controller period). The explicit servo model
+#   stays stable there because every servo joint carries its reflected rotor inertia. Validated
+#   against exact over 200 seeded people, tugs included (tests/test_fidelity.py): identical
+#   verdicts; each servo's peak torque within 3 % of its cap, each spring's peak deflection
+#   within 3 %, the peak contact force within 3 % or 0.2 N. (300 Hz is 2x faster again but
+#   misses these: deflections 4 % off, the largest servo load 5 %.)
+FIDELITIES: dict[str, tuple[str, ...]] = {
+    "exact": (),
+    "fast": ("physics.rate_hz=500",),
+}
 # documented variations (uniform unless a list of choices), drawn with --vary NAME
 VARIATIONS = {
     "tau0_scale": (0.7, 1.4),  # x every SEA's threshold
@@ -293,9 +305,11 @@ def run_campaign(
     sets: Iterable[str] = (),
     progress: Callable[[int, int], None] | None = None,
     tls: dict | None = None,
+    fidelity: str = "exact",
 ) -> dict:
     """Run (or resume) a campaign; returns its summary (also written to ``DIR/summary.json``).
-    ``tls``: ``ca_file``, ``cert``, ``key`` (PEM paths) for a ``tls://`` Dask scheduler."""
+    ``tls``: ``ca_file``, ``cert``, ``key`` (PEM paths) for a ``tls://`` Dask scheduler;
+    ``fidelity``: a key of :data:`FIDELITIES`."""
     if scenario not in SCENARIOS:
         raise ConfigError("scenario", scenario, f"a campaign scenario: {', '.join(SCENARIOS)}")
     if samples < 1:
@@ -313,7 +327,10 @@ def run_campaign(
     workers = workers if workers is not None else (os.cpu_count() or 1)
     if workers < 1:
         raise ConfigError("--workers", workers, "an integer >= 1")
-    sets = tuple(sets)
+    if fidelity not in FIDELITIES:
+        raise ConfigError("--fidelity", fidelity, f"one of {', '.join(FIDELITIES)}")
+    user_sets = tuple(sets)
+    sets = FIDELITIES[fidelity] + user_sets  # the user's --set win
     from .runner import build_config
 
     base = build_config(scenario, sets=list(sets))  # validate before any work
@@ -326,7 +343,8 @@ def run_campaign(
         "samples": samples,
         "seed": seed,
         "vary": list(vary),
-        "sets": list(sets),
+        "sets": list(user_sets),
+        "fidelity": fidelity,
     }
     rows_path = out / "rows.jsonl"
     for path in (rows_path, out / "campaign.json", out / "summary.json", out / "envelope.png"):
@@ -360,6 +378,7 @@ def run_campaign(
                 "runs_per_minute": round(60 * len(todo) / elapsed, 1) if todo else None,
                 "backend": backend,
                 "workers": workers,
+                "fidelity": fidelity,
             }
         )
         write_atomic(out / "summary.json", json.dumps(summary, indent=2) + "\n")
@@ -410,14 +429,15 @@ def _check_manifest(out: Path, manifest: dict, rows_path: Path) -> None:
         raise ConfigError(
             "--out", str(out), f"a campaign folder with a readable campaign.json ({err})"
         ) from None
-    keys = ("scenario", "seed", "vary", "sets")
+    keys = ("scenario", "seed", "vary", "sets", "fidelity")
+    previous.setdefault("fidelity", "exact")  # campaigns from before --fidelity
     if {k: previous.get(k) for k in keys} != {k: manifest[k] for k in keys}:
         was = ", ".join(f"{k}={previous.get(k)!r}" for k in keys)
         raise ConfigError(
             "--out",
             str(out),
-            f"a new folder, or the same campaign's ({was}; scenario, seed, --vary and --set must "
-            "match to resume)",
+            f"a new folder, or the same campaign's ({was}; scenario, seed, --vary, --set and "
+            "--fidelity must match to resume)",
         )
     had = previous.get("samples")
     if isinstance(had, int) and manifest["samples"] < had:

@@ -245,6 +245,7 @@ def cmd_campaign(args) -> int:
             args.set or [],
             progress,
             {"ca_file": args.tls_ca_file, "cert": args.tls_cert, "key": args.tls_key},
+            args.fidelity,
         )
     except KeyboardInterrupt:
         if bar is not None:
@@ -592,6 +593,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--scheduler",
         help="Dask scheduler address: tls://HOST:PORT (with --tls-*) or tcp://HOST:PORT (plain: "
         "only on a network you trust, see the README)",
+    )
+    camp.add_argument(
+        "--fidelity",
+        default="exact",
+        choices=["exact", "fast"],
+        help="exact: physics at 1 kHz (the reference); fast: 500 Hz, validated against exact "
+        "(identical verdicts, peaks within 3 %%; README)",
     )
     camp.add_argument("--tls-ca-file", help="PEM: the CA that signed the cluster's certificates")
     camp.add_argument("--tls-cert", help="PEM: this client's certificate")
