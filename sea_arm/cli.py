@@ -45,10 +45,10 @@ def _progress_bar(description: str, enabled: bool):
     return update, bar.close
 
 
-def _summary(metrics: dict) -> list[str]:
+def _numbers(metrics: dict) -> list[str]:
     lines = []
     for key, value in metrics.items():
-        if key in ("scenario", "poses", "points") or isinstance(value, list):
+        if key in ("scenario", "poses", "points", "wall_time_s") or isinstance(value, list):
             continue
         if isinstance(value, dict):
             inner = ", ".join(
@@ -59,6 +59,35 @@ def _summary(metrics: dict) -> list[str]:
             lines.append(f"  {key}: {value:.4g}")
         else:
             lines.append(f"  {key}: {value}")
+    return lines
+
+
+def _summary(metrics: dict, out: Path) -> list[str]:
+    """The verdict, a short table by joint and what to open (every number is in metrics.json)."""
+    import tomllib
+
+    from .verdict import judge
+
+    config = tomllib.loads((out / "config.toml").read_text())
+    verdict = judge(metrics, config)
+    if not verdict.checked:  # not a safety scenario (arm-hold, the rig): its own numbers
+        return _numbers(metrics)
+    lines = ["SAFE: every criterion met" if verdict.safe else
+             "UNSAFE: " + "; ".join(verdict.failures)]  # fmt: skip
+    if verdict.joints:
+        lines.append(f"  {'joint':16s} {'servo load':>10s} {'deflection':>12s} {'switches':>8s}")
+        for joint, row in verdict.joints.items():
+            load = row.get("servo_load")
+            peak, design = row.get("peak_spring_deflection_deg"), row.get("design_deflection_deg")
+            deflection = f"{peak:.1f}/{design:g} deg" if peak is not None and design else "-"
+            switches = row.get("switch_count", "-")
+            lines.append(f"  {joint:16s} {'-' if load is None else f'{load:.2f}':>10s} "
+                         f"{deflection:>12s} {switches!s:>8s}")  # fmt: skip
+    iso = metrics.get("iso15066")
+    if isinstance(iso, dict):
+        region, limit = iso["body_region"], iso["quasi_static_limit_n"]
+        lines.append(f"  contact force {iso['peak_force_n']:.1f} N (ISO/TS 15066 {region} limit "
+                     f"{limit:.0f} N)")  # fmt: skip
     return lines
 
 
@@ -85,9 +114,11 @@ def run_one(name: str, out: Path, config_file, sets, seed, quiet: bool, replay=T
             f"ran {name} (seed {config.seed}, controller {config.controller.mode}) "
             f"in {metrics['wall_time_s']:.1f} s"
         )
-        print("\n".join(_summary(metrics)))
+        print("\n".join(_summary(metrics, out)))
         files = sorted(p.name for p in out.iterdir())
         print(f"results in {out}/: {', '.join(files)}")
+        if (out / "report.html").exists():
+            print(f"open {out / 'report.html'} (verdict, tables, figures, replay)")
     return metrics
 
 

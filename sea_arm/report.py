@@ -27,7 +27,8 @@ td,th{border:1px solid #ccc;padding:2px 8px;text-align:right}td:first-child{text
 .ok{background:#c8f0c8}.warn{background:#fbe7a1}.bad{background:#f5b5b0}
 img{max-width:640px;margin:4px}
 #verdict,.verdict{font-size:1.4em;padding:.6em 1em;border-radius:6px;margin:1em 0}
-.safe{background:#c8f0c8;border:2px solid #3a3}.unsafe{background:#f5b5b0;border:2px solid #c33}
+.safe{background:#c8f0c8;border:2px solid #3a3}
+.neutral{background:#eee;border:2px solid #999}.unsafe{background:#f5b5b0;border:2px solid #c33}
 .verdict ul,#verdict ul{font-size:.75em;margin:.3em 0}
 iframe{width:100%;height:560px;border:1px solid #ccc}
 pre{background:#f4f4f4;padding:1em;overflow:auto;max-height:30em}"""
@@ -101,6 +102,11 @@ def _joint_css(key: str, value) -> str:
 
 def _verdict_html(verdict, element_id: str | None) -> str:
     attr = f' id="{element_id}"' if element_id else ""
+    if not verdict.checked:
+        return (
+            f'<div{attr} class="verdict neutral"><b>NO VERDICT</b>: no safety criterion '
+            "applies to this scenario (a measurement); its numbers are below</div>"
+        )
     css = "safe" if verdict.safe else "unsafe"
     head = "SAFE" if verdict.safe else "UNSAFE"
     judged = ", ".join(verdict.checked) or "nothing"
