@@ -421,16 +421,18 @@ def cmd_spring_design(args) -> int:
     )
     material = Material(effective_modulus_factor=args.modulus_factor)
     bar = None
-    if not args.json:
-        from tqdm import tqdm
 
-        bar = tqdm(desc="spring sweep", unit="design", file=sys.stderr, leave=False)
+    def progress(done: int, total: int) -> None:  # the bar appears once the sweep runs
+        nonlocal bar
+        if args.json:
+            return
+        if bar is None:
+            from tqdm import tqdm
 
-    def progress(done: int, total: int) -> None:
-        if bar is not None:
-            bar.total = total
-            bar.n = done
-            bar.refresh()
+            bar = tqdm(desc="spring sweep", unit="design", file=sys.stderr, leave=False)
+        bar.total = total
+        bar.n = done
+        bar.refresh()
 
     try:
         record = design(target, Path(args.out), material, config, progress)

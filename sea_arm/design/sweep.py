@@ -138,9 +138,12 @@ def sweep(
     base: SpringGeometry,
     progress: Callable[[int, int], None] | None = None,
 ) -> tuple[list[dict], dict]:
-    """Evaluate the design space; returns (rows, best row). No feasible design: DesignError."""
+    """Evaluate the design space; returns (rows, best row). No feasible design: DesignError.
+    A target outside what the sweep's stiffest and softest corners reach is refused after those
+    two analyses, before the whole sweep."""
     grid = [(f, n, w) for f in config.families for n in config.spires
             for w in config.coil_thickness_m]  # fmt: skip
+    _check_reachable(target, material, config, base)
     rows = []
     for k, (family, spires, coil) in enumerate(grid):
         try:
@@ -164,6 +167,43 @@ def sweep(
                 r["peak_von_mises_mpa"])  # fmt: skip
 
     return rows, min(feasible, key=rank)
+
+
+REACH_MARGIN = 0.1  # the corners' stiffness is trusted to 10 % as the envelope's bound
+
+
+def _check_reachable(target, material, config, base) -> None:
+    """Stiffness grows with coil thickness and axial thickness and falls with the spire count:
+    the fewest spires, thickest coil and thickest print bound the envelope from above, the most
+    spires, thinnest coil and thinnest print from below. Two FEA solves per family."""
+    goal = target.stiffness_nm_per_rad * math.pi / 180.0
+    if target.thickness_m is None:
+        t_lo, t_hi = config.min_thickness_m * 1e3, config.max_thickness_m * 1e3
+    else:
+        t_lo = t_hi = target.thickness_m * 1e3
+    highest, lowest = 0.0, math.inf
+    for family in config.families:
+        corners = ((min(config.spires), max(config.coil_thickness_m), t_hi),
+                   (max(config.spires), min(config.coil_thickness_m), t_lo))  # fmt: skip
+        for spires, coil, thickness_mm in corners:
+            try:
+                geometry = dataclasses.replace(base, family=family, spires=spires,
+                                               coil_thickness_m=coil)  # fmt: skip
+            except DesignError:
+                return  # an invalid corner: let the sweep say what is valid
+            row = evaluate(geometry, target, material, config)
+            if "ks_per_mm_nm_per_deg" not in row:
+                return
+            ks = row["ks_per_mm_nm_per_deg"] * thickness_mm
+            highest, lowest = max(highest, ks), min(lowest, ks)
+    if goal > highest * (1 + REACH_MARGIN) or goal < lowest * (1 - REACH_MARGIN):
+        raise DesignError(
+            f"target {goal:.4g} N m/deg is outside the envelope: designs reach "
+            f"{lowest:.3g}-{highest:.4g} N m/deg ({min(config.spires)}-{max(config.spires)} "
+            f"spires, coil {min(config.coil_thickness_m) * 1e3:g}-"
+            f"{max(config.coil_thickness_m) * 1e3:g} mm, thickness {t_lo:g}-{t_hi:g} mm; "
+            "checked on the sweep's corners before sweeping)"
+        )
 
 
 def _why_none(rows, target, material, config) -> str:
