@@ -117,7 +117,9 @@ def judge(metrics: dict, config: dict) -> Verdict:
                 f"contact force {iso.get('peak_force_n', math.nan):.0f} N over the ISO/TS 15066 "
                 f"{iso.get('body_region', '')} limit"
             )
-    if "recovery_time_s" in metrics and "gesture_marks_s" in metrics:
+    touched = (metrics.get("peak_contact_force_n") or 0.0) > 0.0
+    if "recovery_time_s" in metrics and "gesture_marks_s" in metrics and touched:
+        # (a gesture nobody touched has nothing to recover from)
         checked.append("gesture")
         recovery = metrics["recovery_time_s"]
         if recovery is None or recovery > RECOVERY_LIMIT_S:

@@ -63,3 +63,18 @@ def test_side_by_side_report_has_a_verdict_per_run(reports):
     page = write_report([reports / "rigid-tug", reports / "hybrid"]).read_text()
     verdict = _verdict(page)
     assert "rigid-tug" in verdict and "UNSAFE" in verdict and "hybrid" in verdict
+
+
+def test_an_untouched_gesture_has_nothing_to_recover_from(tmp_path):
+    """The wave with nobody touching: no recovery time, and that is not a failure."""
+    import json
+    import tomllib
+
+    from sea_arm.verdict import judge
+
+    out = tmp_path / "wave"
+    run_scenario("wave", build_config("wave"), out, replay=False)
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["recovery_time_s"] is None and metrics["peak_contact_force_n"] == 0.0
+    verdict = judge(metrics, tomllib.loads((out / "config.toml").read_text()))
+    assert verdict.safe, verdict.failures
