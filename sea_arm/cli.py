@@ -48,6 +48,11 @@ def _progress_bar(description: str, enabled: bool):
 def _summary(metrics: dict) -> list[str]:
     lines = []
     for key, value in metrics.items():
+        if key == "pfl" and isinstance(value, dict):
+            from .pfl.command import summary_line
+
+            lines.append(summary_line(value))
+            continue
         if key in ("scenario", "poses", "points") or isinstance(value, list):
             continue
         if isinstance(value, dict):
@@ -277,6 +282,59 @@ def cmd_campaign(args) -> int:
         f"results in {shlex.quote(str(args.out))}/: rows.jsonl, summary.json, envelope.png, worst/"
     )
     return 0
+
+
+def cmd_pfl(args) -> int:
+    """ISO/TS 15066 power and force limiting of a social scenario (sea_arm.pfl.command)."""
+    from .pfl import command
+
+    out = Path(args.out) if args.out else DEFAULT_RUNS / f"pfl-{args.scenario}"
+    plan = command.plan(args.scenario, args.set or [], args.seed, args.region, out,
+                        args.run_scaled)  # fmt: skip
+    update, close = _progress_bar(f"pfl {args.scenario}", not args.json)
+    try:
+        result = command.run(plan, update)
+    finally:
+        close()
+    if args.run_scaled:
+        update, close = _progress_bar(f"pfl {args.scenario}, slowed", not args.json)
+        try:
+            command.run_scaled(plan, result, update)
+        finally:
+            close()
+    command.write(result, out)
+    if args.json:
+        from .runner import _jsonable
+
+        print(json.dumps(_jsonable(result), indent=2))
+    else:
+        print(command.format_table(result))
+    return 0
+
+
+def _add_pfl_parser(sub) -> None:
+    """``sea-arm pfl``'s options (one block, so that it merges beside other commands)."""
+    from .pfl.body_model import REGION_NAMES
+
+    pfl_names = [s.name for s in scenarios.all_scenarios() if s.pfl is not None]
+    pfl = sub.add_parser(
+        "pfl",
+        help="ISO/TS 15066 power and force limiting of a social scenario: permissible vs actual "
+        "speed by body region, SEA vs rigid effective mass",
+    )
+    pfl.add_argument("scenario", choices=pfl_names, metavar="SCENARIO",
+                     help=f"one of {', '.join(pfl_names)}")  # fmt: skip
+    pfl.add_argument("--region", choices=REGION_NAMES,
+                     help="only this body region (default: all five)")  # fmt: skip
+    pfl.add_argument("--out", help="results folder (default runs/pfl-SCENARIO)")
+    pfl.add_argument("--json", action="store_true", help="print the result as JSON")
+    pfl.add_argument("--run-scaled", action="store_true",
+                     help="also run the gesture slowed to the speed scale that complies "
+                     "(into OUT/scaled)")  # fmt: skip
+    pfl.add_argument("--set", action="append", metavar="KEY=VALUE",
+                     help="override one key, e.g. controller.mode=rigid (repeatable)")  # fmt: skip
+    pfl.add_argument("--seed", type=int, help="random seed (default 0)")
+    pfl.set_defaults(func=cmd_pfl)
 
 
 def _positive(key: str, value: float, high: float) -> None:
@@ -633,6 +691,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--repeats", type=int, default=7, help="repeats; medians are quoted")
     bench.set_defaults(func=cmd_bench)
     _add_spring_parser(sub)
+    _add_pfl_parser(sub)
     return parser
 
 

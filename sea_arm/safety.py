@@ -28,13 +28,15 @@ import math
 import numpy as np
 
 from .model import RobotModel
+from .pfl.body_model import REGIONS as BODY_REGIONS
+from .pfl.body_model import region as body_region
 
-# ISO/TS 15066:2016 Annex A: quasi-static force limits [N]; transient = 2x (not for the face/skull)
-ISO_QUASI_STATIC_N = {"hand": 140.0, "lower arm": 160.0, "upper arm": 150.0, "chest": 140.0}
-ISO_BODY_MODEL = {  # effective spring constant [N/m] and mass [kg] (ISO/TS 15066 Annex A)
-    "hand": (75e3, 0.6),
-    "lower arm": (40e3, 2.0),
-    "upper arm": (30e3, 3.0),
+# ISO/TS 15066:2016 Annex A (sea_arm.pfl.body_model), by region label ("lower arm"):
+# quasi-static force limits [N] (transient = 2x, none for the face), and the body model's
+# effective spring constant [N/m] and mass [kg]
+ISO_QUASI_STATIC_N = {r.label: r.quasi_static_force_n for r in BODY_REGIONS.values()}
+ISO_BODY_MODEL = {
+    r.label: (r.spring_constant_n_per_m, r.effective_mass_kg) for r in BODY_REGIONS.values()
 }
 OVERLOAD_MIN_S = 0.02  # saturated this long counts as an overload [s]
 RELEASE_MARGIN_S = 0.2  # switches this soon after a release are not false [s]
@@ -45,7 +47,7 @@ LIMIT_TOL_RAD = math.radians(0.5)  # a sample beyond a limit by more than this i
 
 def iso15066(region: str, peak_force_n: float) -> dict:
     quasi = ISO_QUASI_STATIC_N[region]
-    transient = 2.0 * quasi
+    transient = body_region(region).transient_force_n  # 0 where none is allowed (the face)
     margin = math.inf if peak_force_n <= 0 else quasi / peak_force_n
     return {
         "body_region": region,

@@ -8,7 +8,11 @@ Criteria (each run is judged on those its metrics have):
 - **contact**: the peak contact force inside the body region's ISO/TS 15066 limits;
 - **gesture** (handshakes): back on the gesture within ``RECOVERY_LIMIT_S`` after the release, and
   no switch into compensation while nobody touches the arm;
-- **numerics**: no NaN in the log.
+- **numerics**: no NaN in the log;
+- **pfl** (social scenarios, :mod:`sea_arm.pfl`): for every body region the scenario can meet,
+  no outer point of the arm faster than the ISO/TS 15066 permissible transient speed at its
+  effective mass (a region where no transient contact is allowed, the face, always fails), and
+  the run's contact within its region's force, energy and pressure limits.
 
 Bench metrics are scalars of one joint; arm metrics are tables by joint: both become
 ``{joint: {metric: value}}``.
@@ -126,4 +130,39 @@ def judge(metrics: dict, config: dict) -> Verdict:
         checked.append("numerics")
         if metrics["any_nan"]:
             failures.append("NaN in the log")
+    pfl = metrics.get("pfl")
+    if isinstance(pfl, dict):
+        checked.append("pfl")
+        failures += pfl_failures(pfl)
     return Verdict(not failures, failures, joints, checked)
+
+
+def pfl_failures(pfl: dict) -> list[str]:
+    """One sentence per failed power-and-force-limiting criterion of a ``pfl`` table."""
+    failures = []
+    for name in pfl.get("regions_judged", []):
+        row = pfl.get("by_region", {}).get(name, {})
+        if row.get("pass", False):
+            continue
+        label = name.replace("_", " ")
+        if not row.get("transient_contact_allowed", True):
+            failures.append(f"{label}: no transient contact allowed (ISO/TS 15066), and the "
+                            "gesture can meet it")  # fmt: skip
+            continue
+        margin = row.get("min_margin_m_s")
+        text = f"{label}: faster than the ISO/TS 15066 permissible speed"
+        if margin is not None:
+            text += (f" by {-margin:.2f} m/s at {row.get('time_s', math.nan):.2f} s "
+                     f"({row.get('link', '?')})")  # fmt: skip
+        if row.get("speed_scale"):
+            text += f"; {row['speed_scale']:.2f}x the gesture's speed would comply"
+        failures.append(text)
+    contact = pfl.get("contact")
+    if isinstance(contact, dict) and not contact.get("pass", True):
+        failures.append(
+            f"{contact.get('region', '').replace('_', ' ')} contact over its ISO/TS 15066 "
+            f"{contact.get('kind', '')} limits (force {contact.get('peak_force_n', math.nan):.0f}"
+            f" N, energy {contact.get('energy_j', math.nan):.3g} J, pressure "
+            f"{contact.get('pressure_n_per_cm2', math.nan):.0f} N/cm2)"
+        )
+    return failures

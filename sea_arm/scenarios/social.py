@@ -11,7 +11,13 @@ Defaults and their sources:
   1985; Tsuji et al. 1995): defaults 400 N/m and 15 N s/m;
 - the bump: a lower-arm capsule with the ISO/TS 15066 effective mass 2 kg and spring constant
   40 N/mm;
-- the wave: about 1 Hz, three cycles (a modelling choice for a friendly wave).
+- the wave: about 1 Hz, three cycles (a modelling choice for a friendly wave);
+- power and force limiting (:mod:`sea_arm.pfl`, the ``pfl`` metrics): the body regions each
+  scenario's person can meet are a modelling choice: a handshake meets the person's hand and
+  lower arm, a wave a person standing in front of it (hand, lower and upper arm, chest). No
+  scenario declares the face: ISO/TS 15066 allows no transient contact with it, so power and
+  force limiting can never clear a gesture near a face (``sea-arm pfl SCENARIO --region face``
+  shows the rule failing); such a gesture needs to keep clear of it.
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ import numpy as np
 from ..config import Config, _check
 from ..gestures import GestureTrajectory, check_speeds, shared_arm_ik
 from ..human import ZERO, BumpBody, HandCoupling, hand_tug, pull_profile, shake_motion
+from ..pfl import PflSpec, pfl_metrics
 from ..safety import ISO_BODY_MODEL, safety_metrics
 from ..simulation import Recorder, Simulation
 from . import Scenario, ScenarioResult, register
@@ -171,6 +178,33 @@ class WaveParams(PersonParams):
         )
 
 
+def _handshake_slowed(p: HandshakeParams, scale: float) -> dict[str, float]:
+    """The robot's reach and return with every speed x ``scale``; the person's grip, shake and
+    tug keep their own timing (the arm is held still while gripped)."""
+    return {"reach_s": p.reach_s / scale, "return_s": p.return_s / scale}
+
+
+def _wave_slowed(p: WaveParams, scale: float) -> dict[str, float]:
+    """The wave with every speed x ``scale`` (its moves longer, its frequency lower, the same
+    poses); the person's hold or bump comes at the same phase of the wave."""
+    return {
+        "raise_s": p.raise_s / scale,
+        "lower_s": p.lower_s / scale,
+        "frequency_hz": p.frequency_hz * scale,
+        "hold_start_s": p.hold_start_s / scale,
+        "bump_at_s": p.bump_at_s / scale,
+    }
+
+
+HANDSHAKE_REGIONS = ("hand", "lower_arm")
+WAVE_REGIONS = ("hand", "lower_arm", "upper_arm", "chest")
+HANDSHAKE_PFL = PflSpec(HANDSHAKE_REGIONS, "hand", False, _handshake_slowed)  # the grip
+HANDSHAKE_NOMINAL_PFL = PflSpec(HANDSHAKE_REGIONS, None, False, _handshake_slowed)
+WAVE_PFL = PflSpec(WAVE_REGIONS, None, False, _wave_slowed)
+WAVE_HOLD_PFL = PflSpec(WAVE_REGIONS, "lower_arm", False, _wave_slowed)  # a held forearm
+WAVE_BUMP_PFL = PflSpec(WAVE_REGIONS, "lower_arm", True, _wave_slowed)  # an impact
+
+
 def _rest() -> dict[str, float]:
     return {name: math.radians(v) for name, v in REST_DEG.items()}
 
@@ -218,15 +252,16 @@ def wave_trajectory(sim: Simulation, p: WaveParams) -> GestureTrajectory:
     return trajectory
 
 
-def _run(config: Config, progress, build, person, region, grip_key=None):
+def _run(config: Config, progress, build, person, region, grip_key=None, pfl=None):
     with Simulation(config) as sim:
         trajectory = build(sim, config.scenario)
-        return simulate(sim, trajectory, person, region, grip_key, progress)
+        return simulate(sim, trajectory, person, region, grip_key, progress, pfl)
 
 
-def simulate(sim: Simulation, trajectory, person, region, grip_key=None, progress=None):
+def simulate(sim: Simulation, trajectory, person, region, grip_key=None, progress=None, pfl=None):
     """Run ``trajectory`` with ``person`` in ``sim`` (reset first: a world can be reused) and
-    return the result with :mod:`sea_arm.safety`'s metrics."""
+    return the result with :mod:`sea_arm.safety`'s metrics, and with ``pfl`` (a
+    :class:`~sea_arm.pfl.PflSpec`) the power-and-force-limiting table and figure."""
     config = sim.config
     p = config.scenario
     sim.loads.clear()
@@ -249,9 +284,18 @@ def simulate(sim: Simulation, trajectory, person, region, grip_key=None, progres
     metrics["gesture_duration_s"] = trajectory.duration_s
     metrics["peak_speed_fraction"] = trajectory.speed_fractions
     robot = sim.robot
-    return ScenarioResult(
-        metrics, full_log, {"safety": lambda: _figure(log, robot, metrics, config)}
-    )
+    figures = {"safety": lambda: _figure(log, robot, metrics, config)}
+    if pfl is not None:
+        table, speeds = pfl_metrics(log, sim.model, config, pfl, metrics["peak_contact_force_n"])
+        metrics["pfl"] = table
+
+        def pfl_png():
+            from ..pfl.figure import pfl_figure
+
+            return pfl_figure(speeds, summary=table["by_region"])
+
+        figures["pfl"] = pfl_png
+    return ScenarioResult(metrics, full_log, figures)
 
 
 def _hand_person(sim, p: HandshakeParams, trajectory):
@@ -396,56 +440,69 @@ def _figure(log, robot, metrics, config):
 
 
 def run_handshake(config, progress=None):
-    return _run(config, progress, handshake_trajectory, _hand_person, "hand", "grip")
+    return _run(config, progress, handshake_trajectory, _hand_person, "hand", "grip",
+                HANDSHAKE_PFL)  # fmt: skip
 
 
 def run_wave(config, progress=None):
-    return _run(config, progress, wave_trajectory, _nobody, "lower arm")
+    return _run(config, progress, wave_trajectory, _nobody, "lower arm", pfl=WAVE_PFL)
 
 
 def run_wave_hold(config, progress=None):
-    return _run(config, progress, wave_trajectory, _hold_person, "lower arm")
+    return _run(config, progress, wave_trajectory, _hold_person, "lower arm", pfl=WAVE_HOLD_PFL)
 
 
 def run_wave_bump(config, progress=None):
-    return _run(config, progress, wave_trajectory, _bump_person, "lower arm")
+    return _run(config, progress, wave_trajectory, _bump_person, "lower arm", pfl=WAVE_BUMP_PFL)
 
 
 def run_handshake_untouched(config, progress=None):
-    return _run(config, progress, handshake_trajectory, _nobody, "hand", "grip")
+    return _run(config, progress, handshake_trajectory, _nobody, "hand", "grip",
+                HANDSHAKE_NOMINAL_PFL)  # fmt: skip
 
 
-for name, summary, params, runner in (
+for name, summary, params, runner, spec in (
     (
         "handshake",
         "reach, a person grips and shakes (4 Hz, 2 cm), return",
         HandshakeParams,
         run_handshake,
+        HANDSHAKE_PFL,
     ),
     (
         "handshake-tug",
         "the handshake with a 5.8 N pull during the grip",
         HandshakeTugParams,
         run_handshake,
+        HANDSHAKE_PFL,
     ),
     (
         "handshake-nominal",
         "the handshake gesture with nobody touching (false switches)",
         HandshakeParams,
         run_handshake_untouched,
+        HANDSHAKE_NOMINAL_PFL,
     ),
-    ("wave", "raise the hand and wave (1 Hz, 3 cycles), nobody touching", WaveParams, run_wave),
+    (
+        "wave",
+        "raise the hand and wave (1 Hz, 3 cycles), nobody touching",
+        WaveParams,
+        run_wave,
+        WAVE_PFL,
+    ),
     (
         "wave-hold",
         "a person grabs the waving forearm for 1 s, then lets go",
         WaveParams,
         run_wave_hold,
+        WAVE_HOLD_PFL,
     ),
     (
         "wave-bump",
         "a person's forearm (2 kg, 0.5 m/s) knocks into the waving forearm",
         WaveParams,
         run_wave_bump,
+        WAVE_BUMP_PFL,
     ),
 ):
-    register(Scenario(name, "arm", summary, params, runner, defaults=ARM_DEFAULTS))
+    register(Scenario(name, "arm", summary, params, runner, defaults=ARM_DEFAULTS, pfl=spec))
