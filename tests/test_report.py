@@ -68,6 +68,7 @@ def test_side_by_side_report_has_a_verdict_per_run(reports):
 def test_an_untouched_gesture_has_nothing_to_recover_from(tmp_path):
     """The wave with nobody touching: no recovery time, and that is not a failure."""
     import json
+
     import tomllib
 
     from sea_arm.verdict import judge
