@@ -300,3 +300,117 @@ def test_seaify_never_overwrites_its_inputs(tmp_path):
     with pytest.raises(ConfigError, match="does not overwrite the input"):
         seaify(urdf, {}, tmp_path / "P.urdf", presets)
     assert presets.read_text() == ""
+
+
+def _certificates(folder: Path) -> dict[str, str]:
+    """A throwaway CA and one certificate for 127.0.0.1, with openssl (the README's recipe)."""
+    import shutil
+
+    if shutil.which("openssl") is None:
+        pytest.skip("openssl is not installed")
+    run = lambda *a: subprocess.run(a, cwd=folder, check=True, capture_output=True)  # noqa: E731
+    run(
+        "openssl",
+        "req",
+        "-x509",
+        "-newkey",
+        "rsa:2048",
+        "-nodes",
+        "-keyout",
+        "ca-key.pem",
+        "-out",
+        "ca.pem",
+        "-days",
+        "1",
+        "-subj",
+        "/CN=sea-arm test CA",
+    )
+    run(
+        "openssl",
+        "req",
+        "-newkey",
+        "rsa:2048",
+        "-nodes",
+        "-keyout",
+        "node-key.pem",
+        "-out",
+        "node.csr",
+        "-subj",
+        "/CN=127.0.0.1",
+    )
+    (folder / "ext.cnf").write_text("subjectAltName=IP:127.0.0.1,DNS:localhost\n")
+    run("openssl", "x509", "-req", "-in", "node.csr", "-CA", "ca.pem", "-CAkey", "ca-key.pem",
+        "-CAcreateserial", "-out", "node.pem", "-days", "1", "-extfile", "ext.cnf")  # fmt: skip
+    return {"ca_file": str(folder / "ca.pem"), "cert": str(folder / "node.pem"),
+            "key": str(folder / "node-key.pem")}  # fmt: skip
+
+
+def test_a_campaign_on_a_tls_cluster(tmp_path):
+    """A TLS-only scheduler and worker on 127.0.0.1 (certificates made with openssl, as in the
+    README): the campaign with --tls-* gives the local backend's rows."""
+    import shutil
+    import socket
+
+    tls = _certificates(tmp_path)
+    dask = shutil.which("dask", path=str(Path(sys.executable).parent))
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    flags = ["--tls-ca-file", tls["ca_file"], "--tls-cert", tls["cert"], "--tls-key", tls["key"]]
+    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
+    quiet = {"env": env, "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
+    processes = [
+        subprocess.Popen(
+            [
+                dask,
+                "scheduler",
+                "--host",
+                "127.0.0.1",
+                "--port",
+                str(port),
+                "--protocol",
+                "tls",
+                "--no-dashboard",
+                *flags,
+            ],
+            **quiet,
+        )
+    ]
+    try:
+        time.sleep(2.0)
+        processes.append(
+            subprocess.Popen(
+                [
+                    dask,
+                    "worker",
+                    f"tls://127.0.0.1:{port}",
+                    "--nworkers",
+                    "1",
+                    "--nthreads",
+                    "1",
+                    "--host",
+                    "127.0.0.1",
+                    "--no-dashboard",
+                    *flags,
+                ],
+                **quiet,
+            )
+        )
+        summary = run_campaign("handshake", 2, SEED, tmp_path / "tls", backend="dask",
+                               scheduler=f"tls://127.0.0.1:{port}", tls=tls)  # fmt: skip
+        assert summary["rows"] == 2 and summary["errors"] == 0
+        local = run_campaign("handshake", 2, SEED, tmp_path / "local", workers=1)
+        strip = lambda rows: {k: {f: v for f, v in r.items() if f != "wall_s"}  # noqa: E731
+                              for k, r in rows.items()}  # fmt: skip
+        assert strip(read_rows(tmp_path / "tls" / "rows.jsonl")) == strip(
+            read_rows(tmp_path / "local" / "rows.jsonl")
+        )
+        assert local["rows"] == 2
+    finally:
+        for process in processes[::-1]:
+            process.terminate()
+        for process in processes:
+            try:
+                process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                process.kill()
