@@ -5,8 +5,9 @@
     import pybullet as p
     from sea_arm import attach, seaify
 
-    seaify("kuka.urdf", {"lbr_iiwa_joint_4": "mx106-full"}, "kuka_sea.urdf")
+    seaify("kuka.urdf", {"lbr_iiwa_joint_4": "ph54-100-eq1"}, "kuka_sea.urdf")
     client = p.connect(p.DIRECT)
+    p.setTimeStep(0.001, physicsClientId=client)
     body = p.loadURDF("kuka_sea.urdf", useFixedBase=True, flags=p.URDF_USE_INERTIA_FROM_FILE,
                       physicsClientId=client)
     robot = attach(client, body, "kuka_sea.urdf")          # reads kuka_sea.sea.toml
@@ -15,10 +16,12 @@
         robot.step({"lbr_iiwa_joint_4": 0.9})               # before every stepSimulation
         p.stepSimulation(physicsClientId=client)
 
-The physics rate and gravity are read from the client. Joints that have no servo in the
-configuration stay the user's: sea-arm reads them (their angles enter the gravity model) and
-never drives them. Nothing is global: robots in one client, or in several clients, are
-independent.
+The physics rate and gravity are read from the client; changing either afterwards is an error at
+the next ``step``. Joints that have no servo in the configuration stay the user's: sea-arm reads
+them (their angles enter the gravity model) and never drives them. Nothing is global: robots in
+one client, or in several clients, are independent. The design check (:mod:`sea_arm.sizing`) runs
+on every SEA: a joint that cannot hold its link somewhere in the arm's range is refused unless
+``force=True``; a joint near a limit gets a one-line :class:`~sea_arm.errors.SizingWarning`.
 """
 
 from __future__ import annotations
@@ -37,12 +40,12 @@ from .config import (
     SensorConfig,
     ServoConfig,
     SpringConfig,
-    from_dict,
-    load_toml,
+    read_sea_toml,
 )
 from .errors import ConfigError, ModelError
 from .model import RobotModel
 from .robot import SeaRobot
+from .sizing import check_design, enforce
 
 MIN_PHYSICS_RATE_HZ = 500.0  # the explicit servo oscillates at 240-500 Hz (urdf/README.md)
 
@@ -59,6 +62,7 @@ def attach(
     sensors: SensorConfig | None = None,
     estimator: EstimatorConfig | None = None,
     seed: int = 0,
+    force: bool = False,
 ) -> SeaRobot:
     """A :class:`~sea_arm.robot.SeaRobot` driving the SEAs of ``body_id`` in ``client_id``.
 
@@ -72,6 +76,11 @@ def attach(
             ``springs`` override it.
         controller, sensors, estimator: defaults if omitted.
         seed: sensor-noise seed.
+        force: attach although the design check finds an SEA that cannot hold its link.
+
+    Raises:
+        SizingError: an SEA cannot hold its link somewhere in the arm's range (without
+            ``force``).
     """
     urdf_path = Path(urdf_path)
     if not pb.isConnected(client_id):
@@ -80,14 +89,7 @@ def attach(
     tables: dict = {"servos": {}, "springs": {}}
     toml_path = Path(sea_toml) if sea_toml is not None else urdf_path.with_suffix(".sea.toml")
     if toml_path.exists():
-        data = load_toml(toml_path)
-        for key in ("servos", "springs"):
-            tables[key] = {
-                name: from_dict(
-                    ServoConfig if key == "servos" else SpringConfig, table, f"{key}.{name}"
-                )  # fmt: skip
-                for name, table in data.get(key, {}).items()
-            }
+        tables["servos"], tables["springs"] = read_sea_toml(toml_path)
     elif sea_toml is not None:
         raise ConfigError("sea_toml", str(sea_toml), "an existing TOML file")
     tables["servos"].update(servos or {})
@@ -116,4 +118,9 @@ def attach(
         servos=tables["servos"],
         springs=tables["springs"],
     )
-    return SeaRobot(client_id, body_id, model, config, np.random.default_rng(seed))
+    enforce(check_design(model, config.servos, config.springs), force, "force=True")
+    robot = SeaRobot(
+        client_id, body_id, model, config, np.random.default_rng(seed), load_aware=True
+    )
+    robot.watch_physics()
+    return robot

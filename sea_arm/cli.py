@@ -198,22 +198,78 @@ def cmd_compare(args) -> int:
     return 0
 
 
+def _print_warnings(caught, skip=()) -> None:
+    """sea-arm's warnings as ``warning: ...`` lines on stderr (one a warning)."""
+    from .errors import SeaArmWarning
+
+    for item in caught:
+        if issubclass(item.category, SeaArmWarning) and not issubclass(item.category, skip):
+            print(f"warning: {item.message}", file=sys.stderr)
+        elif not issubclass(item.category, SeaArmWarning):
+            import warnings
+
+            warnings.warn_explicit(item.message, item.category, item.filename, item.lineno)
+
+
 def cmd_seaify(args) -> int:
+    import warnings
+
+    from .errors import SizingWarning
     from .seaify import DEFAULT_PRESET, seaify
 
     joints = {}
     for item in args.joint:
         name, _, preset = item.partition("=")
+        if name in joints:
+            raise ConfigError("--joint", item, f"each joint once ('{name}' is given twice)")
         joints[name] = preset or DEFAULT_PRESET
-    used = seaify(args.urdf, joints, args.out, args.presets)
-    for name, preset in used.items():
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            result = seaify(args.urdf, joints, args.out, args.presets, force=args.force,
+                            package_dirs=args.package_path or ())  # fmt: skip
+        finally:
+            _print_warnings(caught, skip=(SizingWarning,))  # the check's lines follow
+    for name, preset in result.items():
         print(
             f"{name}: {name}_motor -> {name}_hub -> {name}_spring "
-            f"({preset.servo.model}, Ks {preset.spring.ks_nm_per_deg} N m/deg)"
+            f"({preset.servo.model}, Ks {preset.spring.ks_nm_per_deg} N m/deg, damping "
+            f"{preset.spring.damping_nm_s_per_rad} N m s/rad)"
         )
+    for note in result.notes:
+        print(f"note: {note}")
+    for check in result.checks.values():
+        print(f"check {check.line()}")
     out = Path(args.out)
     print(f"wrote {out} and {out.with_suffix('.sea.toml')}")
     return 0
+
+
+def cmd_check(args) -> int:
+    """The design check of a seaified URDF's SEAs: one line a joint; status 1 when one cannot
+    hold its link."""
+    from .config import read_sea_toml
+    from .model import RobotModel
+    from .sizing import REFUSED, check_design
+
+    urdf = Path(args.urdf)
+    if not urdf.is_file():
+        raise ConfigError("URDF", args.urdf, "an existing URDF file (no such file)")
+    model = RobotModel(urdf)
+    if not model.seas:
+        raise ConfigError("URDF", args.urdf, "a URDF with SEAs (J_motor / J_spring): seaify it")
+    sea_toml = Path(args.sea_toml) if args.sea_toml else urdf.with_suffix(".sea.toml")
+    servos, springs = read_sea_toml(sea_toml, "SEA_TOML")
+    missing = [s.name for s in model.seas if s.name not in servos or s.name not in springs]
+    if missing:
+        raise ConfigError("SEA_TOML", str(sea_toml),
+                          f"servos and springs tables for {', '.join(missing)}")  # fmt: skip
+    if args.poses < 1:
+        raise ConfigError("--poses", args.poses, "an integer >= 1")
+    checks = check_design(model, servos, springs, other_poses=args.poses, seed=args.seed)
+    for check in checks.values():
+        print(check.line())
+    return 1 if any(c.verdict == REFUSED for c in checks.values()) else 0
 
 
 def cmd_campaign(args) -> int:
@@ -575,11 +631,33 @@ def build_parser() -> argparse.ArgumentParser:
         required=True,
         metavar="NAME[=PRESET]",
         help="a revolute joint to turn into an SEA; presets: mx28-tpu (default, "
-        "the paper's), mx64-eq1, mx106-eq1, mx106-full, or a table of --presets",
+        "the paper's), mx64-eq1, mx106-eq1, mx106-full, xm430-eq1, xm540-eq1, xh540-eq1, "
+        "ph54-100-eq1, ph54-200-eq1, or a table of --presets",
     )
     sea.add_argument("--presets", help="TOML file of presets (see sea_arm/seaify.py)")
-    sea.add_argument("--out", required=True, help="output URDF")
+    sea.add_argument("--out", required=True,
+                     help="output URDF, in an existing folder (it is not created)")  # fmt: skip
+    sea.add_argument("--force", action="store_true",
+                     help="write the output although the design check finds a joint that cannot "
+                     "hold its link")  # fmt: skip
+    sea.add_argument("--package-path", action="append", metavar="DIR",
+                     help="a folder to look for package:// meshes in, first (repeatable; then "
+                     "the URDF's folder and its parents, then $ROS_PACKAGE_PATH)")  # fmt: skip
     sea.set_defaults(func=cmd_seaify)
+
+    chk = sub.add_parser(
+        "check",
+        help="design check of a seaified URDF: gravity load vs servo cap, spring deflection vs "
+        "its stop, static stability, one line per SEA (status 1 if one cannot hold)",
+    )
+    chk.add_argument("urdf", help="a URDF with SEAs (from seaify)")
+    chk.add_argument("sea_toml", nargs="?", metavar="SEA_TOML",
+                     help="its springs and servos (default: URDF's .sea.toml)")  # fmt: skip
+    chk.add_argument("--poses", type=int, default=64,
+                     help="random poses of the other joints per point of the joint's own range "
+                     "(default 64)")  # fmt: skip
+    chk.add_argument("--seed", type=int, default=0, help="seed of the poses (default 0)")
+    chk.set_defaults(func=cmd_check)
 
     camp = sub.add_parser("campaign", help="Monte-Carlo safety campaign, resumable")
     camp.add_argument("scenario", choices=["handshake"], help="handshake")

@@ -14,7 +14,7 @@ import types
 import typing
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import tomllib
 
@@ -23,7 +23,6 @@ from .presets import (
     DYNAMIXEL,
     PAPER_DESIGN_DEFLECTION_DEG,
     PAPER_ENCODER_RESOLUTION_DEG,
-    PAPER_TORQUE_LIMIT_REGISTER,
     ROBOTS,
     TPU_RETARDATION_TIME_S,
     servo_max_torque_nm,
@@ -138,31 +137,58 @@ class ControllerConfig:
 
 @dataclass(frozen=True)
 class ServoConfig:
+    """A Dynamixel servo of the catalogue (:mod:`sea_arm.catalogue`) and its registers.
+
+    ``supply_v``, ``torque_limit`` and ``p_gain`` left out (``None``) take the model's own
+    defaults: its recommended supply; the paper's calibrated Torque Limit 374 on the MX series
+    (presets.py), the factory Current Limit on the X series and the continuous current on the
+    P series; the factory Position P Gain. ``torque_limit`` is the Torque Limit register on the
+    MX series (protocol 1.0, 0-1023) and the Current Limit register on the X and P series
+    (protocol 2.0; 2.69 mA and 1 mA a unit).
+    """
+
     model: str = "MX-28"
-    supply_v: float = 12.0  # [V] datasheet operating point
-    torque_limit: int = PAPER_TORQUE_LIMIT_REGISTER  # register 0-1023; calibrated, see presets.py
-    p_gain: int = 32  # protocol 1.0 register default (e-manual); Kp = P/8
-    i_gain: int = 0  # Ki = I x 1000/2048
-    d_gain: int = 0  # Kd = D x 4/1000
+    supply_v: float | None = None  # [V] a datasheet operating point (default: recommended)
+    torque_limit: int | None = None  # the torque-cap register (see above)
+    p_gain: int | None = None  # Position P Gain register (MX Kp = P/8; X, P: K_PP = P/128)
+    i_gain: int = 0  # MX Ki = I x 1000/2048; X, P: K_PI = I/65536
+    d_gain: int = 0  # MX Kd = D x 4/1000; X, P: K_PD = D/16
+    # the keys that follow the model when it changes (config.from_dict)
+    MODEL_DEPENDENT: ClassVar[tuple[str, ...]] = ("supply_v", "torque_limit", "p_gain")
 
     def __post_init__(self):
         _check(self.model in DYNAMIXEL, "model", self.model, f"one of {', '.join(DYNAMIXEL)}")
         sheet = DYNAMIXEL[self.model]
+        defaults = {
+            "supply_v": sheet.nominal_supply_v,
+            "torque_limit": sheet.default_limit,
+            "p_gain": sheet.default_p_gain,
+        }
+        for name, value in defaults.items():
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, value)
         _check(
             sheet.supply_v[0] <= self.supply_v <= sheet.supply_v[-1],
             "supply_v",
             self.supply_v,
-            f"within the datasheet's {sheet.supply_v[0]}-{sheet.supply_v[-1]} V",
+            f"within the {self.model} datasheet's {sheet.supply_v[0]}-{sheet.supply_v[-1]} V",
         )
+        register = sheet.table.limit_register
         _check(
-            0 < self.torque_limit <= 1023,
+            0 < self.torque_limit <= sheet.limit_register_max,
             "torque_limit",
             self.torque_limit,
-            "an integer in 1..1023",
+            f"an integer in 1..{sheet.limit_register_max} (the {self.model}'s {register} register)",
         )
+        highest = sheet.table.gain_register_max
         for name in ("p_gain", "i_gain", "d_gain"):
             value = getattr(self, name)
-            _check(0 <= value <= 254, name, value, "an integer register value in 0..254")
+            _check(
+                0 <= value <= highest,
+                name,
+                value,
+                f"an integer register value in 0..{highest} ({sheet.family})",
+            )
         _check(self.p_gain > 0, "p_gain", self.p_gain, "must be > 0 to hold a position")
 
     @property
@@ -552,6 +578,11 @@ def from_dict(cls: type, data: dict, prefix: str = "", default: Any = None) -> A
     fields = {f.name: f for f in dataclasses.fields(cls)}
     base = default if default is not None else cls()
     kwargs = {name: getattr(base, name) for name in fields}
+    # a new servo model brings its own supply, limit and gain defaults unless given here
+    if "model" in data and data["model"] != kwargs.get("model"):
+        for name in getattr(cls, "MODEL_DEPENDENT", ()):
+            if name not in data:
+                kwargs[name] = None
     for key, value in data.items():
         full = f"{prefix}.{key}" if prefix else key
         if key not in fields:
@@ -613,3 +644,23 @@ def dump_toml(config: Config) -> str:
     import tomli_w
 
     return tomli_w.dumps(to_dict(config))
+
+
+def read_sea_toml(
+    path: str | Path, key: str = "sea_toml"
+) -> tuple[dict[str, ServoConfig], dict[str, SpringConfig]]:
+    """The servos and springs of a ``.sea.toml`` (as :func:`sea_arm.seaify.seaify` writes it),
+    by SEA name: ``([servos.NAME] tables, [springs.NAME] tables)``."""
+    data = load_toml(path, key)
+    unknown = set(data) - {"servos", "springs"}
+    if unknown:
+        raise ConfigError(f"{key}: {sorted(unknown)[0]}", str(path), "servos and springs tables")
+    out: tuple[dict, dict] = ({}, {})
+    for tables, section, cls in zip(out, ("servos", "springs"), (ServoConfig, SpringConfig),
+                                    strict=True):  # fmt: skip
+        section_data = data.get(section, {})
+        _check(isinstance(section_data, dict), section, section_data, "a table of tables")
+        for name, table in section_data.items():
+            _check(isinstance(table, dict), f"{section}.{name}", table, "a table")
+            tables[name] = from_dict(cls, table, f"{section}.{name}")
+    return out

@@ -13,7 +13,12 @@ state)``, testable without PyBullet. One instance per servo joint; on an SEA joi
   the servo's speed, which carries the motor with the push and unloads the spring toward
   :math:`\\tau_0`. The PID integral is frozen.
 - **recovery**: once back in range the offset decays as :math:`e^{-t/T_r}`, bounded by the same
-  speed: the modified reference converges gradually to the original.
+  speed: the modified reference converges gradually to the original. With
+  ``recovery_acceleration_rad_s2`` finite (ours: :func:`sea_arm.attach.attach` sets it from the
+  link's inertia) the offset's rate also changes by at most that acceleration and never exceeds
+  the speed from which it can stop at zero, :math:`\\sqrt{2 a |\\text{offset}|}`: a heavy link
+  returning from a yield then pulls its spring by no more than :math:`I a`, which a
+  gravity-only estimate would read as a push.
 - the modified reference is kept inside the joint's limits (the bench's upper limit is 210 deg).
 - **deflection guard** (ours, not the paper's): the threshold bounds the *estimate* of the
   person's torque, not the spring's total deflection (gravity + person + dynamics). Whenever the
@@ -58,6 +63,9 @@ class HybridParams:
     compensation_gain: float = 5.0  # [rad/s per N m]
     max_rate_rad_s: float = 4.6  # bound on the offset's rate [rad/s]
     recovery_time_constant_s: float = 0.5
+    # bound on the offset's acceleration while recovering [rad/s^2]; inf: the paper's exponential
+    # (its speed jumps when the controller switches back)
+    recovery_acceleration_rad_s2: float = math.inf
     hysteresis_nm: float = 0.0
     min_dwell_s: float = 0.0
     # deflection guard (not in the paper): yield whenever the measured spring deflection exceeds
@@ -89,6 +97,7 @@ class HybridState(NamedTuple):
     compensating: bool = False
     time_in_mode_s: float = 0.0
     guarding: bool = False  # the deflection guard is on
+    offset_rate_rad_s: float = 0.0  # the offset's rate in the last period [rad/s]
 
 
 class HybridInputs(NamedTuple):
@@ -145,12 +154,15 @@ def hybrid_step(
         if guarding:  # yield at full speed in the direction of the deflection
             speed = math.copysign(p.max_rate_rad_s, deflection)
         offset += speed * dt
-    elif offset != 0.0:
+    elif offset != 0.0 and p.recovery_acceleration_rad_s2 == math.inf:
         step = offset * (1.0 - math.exp(-dt / p.recovery_time_constant_s))
         bound = p.max_rate_rad_s * dt
         offset -= _clip(step, -bound, bound)
+    elif offset != 0.0:
+        offset = _smooth_recovery(p, s, offset, dt)
     reference_modified = _clip(u.reference_rad + offset, p.lower_rad, p.upper_rad)
     offset = reference_modified - u.reference_rad
+    rate = (offset - s.offset_rad) / dt
 
     integral, last_error = s.integral_rad_s, s.last_error_rad
     if guarding and p.guard_lead_rad > 0.0:
@@ -161,7 +173,8 @@ def hybrid_step(
         offset = reference_modified - u.reference_rad
         goal = motor + math.copysign(p.guard_lead_rad, deflection)
         command = HybridCommand(goal, reference_modified, compensating)
-        state = HybridState(offset, integral, last_error, compensating, time_in_mode, True)
+        rate = (offset - s.offset_rad) / dt
+        state = HybridState(offset, integral, last_error, compensating, time_in_mode, True, rate)
         return command, state
     if compensating:
         correction = p.ki_per_s * integral  # frozen
@@ -178,4 +191,19 @@ def hybrid_step(
         last_error = error
     goal = reference_modified + u.feedforward_rad + correction
     command = HybridCommand(goal, reference_modified, compensating)
-    return command, HybridState(offset, integral, last_error, compensating, time_in_mode, guarding)
+    state = HybridState(offset, integral, last_error, compensating, time_in_mode, guarding, rate)
+    return command, state
+
+
+def _smooth_recovery(p: HybridParams, s: HybridState, offset: float, dt: float) -> float:
+    """The offset after one period of an acceleration-limited return to zero [rad]: towards the
+    exponential's rate, never faster than the rate that can stop at zero."""
+    accel = p.recovery_acceleration_rad_s2
+    target = min(abs(offset) / p.recovery_time_constant_s, p.max_rate_rad_s,
+                 math.sqrt(2.0 * accel * abs(offset)))  # fmt: skip
+    target = -math.copysign(target, offset)
+    # from rest when the controller switches back: the yield stops where the person let go
+    last = 0.0 if s.compensating or s.guarding else s.offset_rate_rad_s
+    rate = last + _clip(target - last, -accel * dt, accel * dt)
+    moved = offset + rate * dt
+    return 0.0 if moved * offset < 0.0 else moved

@@ -1,4 +1,4 @@
-"""The one exception family of sea-arm."""
+"""The one exception family of sea-arm, and its one warning family."""
 
 from __future__ import annotations
 
@@ -27,3 +27,24 @@ class ModelError(SeaArmError):
 
 class DesignError(SeaArmError):
     """A spring geometry is invalid, or no design in the envelope meets the target."""
+
+
+class SizingError(SeaArmError):
+    """An SEA's servo or spring cannot hold its link somewhere in the arm's range (the design
+    check, :mod:`sea_arm.sizing`)."""
+
+
+class SeaArmWarning(UserWarning):
+    """Base class of the warnings sea-arm gives: something works, but not as well as asked."""
+
+
+class SizingWarning(SeaArmWarning):
+    """The design check's one line on a joint that holds, but near or past a design limit."""
+
+
+class MeshWarning(SeaArmWarning):
+    """A mesh that seaify could not find: PyBullet loads the output only once it is found."""
+
+
+class EstimatorWarning(SeaArmWarning):
+    """The estimator's velocity filter or inertial term was changed to stay quiet at rest."""

@@ -16,6 +16,7 @@ import math
 import re
 from dataclasses import dataclass
 
+from .catalogue import DYNAMIXEL
 from .errors import ConfigError
 
 
@@ -141,33 +142,51 @@ KEYS: dict[str, Key] = {
     "controller.min_dwell_s": Key("s", "minimum time in a mode", "up to a gesture's length", 0, 5),
     "controller.gravity_feedforward": Key("-", "pre-deflect springs and servos by gravity"),
     "controller.velocity_feedforward": Key("-", "lead the goal by the servo's time constant"),
-    "servos.*.model": Key("-", "Dynamixel model", DATASHEET, choices=("MX-28", "MX-64", "MX-106")),
+    "servos.*.model": Key(
+        "-", "Dynamixel model (sea_arm/catalogue.py)", DATASHEET, choices=tuple(DYNAMIXEL)
+    ),  # fmt: skip
     "servos.*.supply_v": Key(
         "V",
         "supply voltage",
-        DATASHEET + ": MX series 10-14.8 V (each model's own range checked too)",
+        DATASHEET + ": MX and X series 11.1-14.8 V, XH540-V and P series 24 V (each model's "
+        "own range checked too)",
         10.0,
-        14.8,
+        24.0,
     ),  # fmt: skip
     "servos.*.torque_limit": Key(
-        "-", "Torque Limit register (cap = stall x limit / 1023)", DATASHEET, 1, 1023
+        "-",
+        "torque-cap register: MX Torque Limit (cap = stall x limit / 1023); X, P Current Limit "
+        "(2.69 mA, 1 mA a unit)",
+        DATASHEET + " (each model's own maximum checked too)",
+        1,
+        22_740,
     ),  # fmt: skip
-    "servos.*.p_gain": Key("-", "P Gain register (Kp = P/8)", DATASHEET, 1, 254),
-    "servos.*.i_gain": Key("-", "I Gain register (Ki = I x 1000/2048)", DATASHEET, 0, 254),
-    "servos.*.d_gain": Key("-", "D Gain register (Kd = D x 4/1000)", DATASHEET, 0, 254),
+    "servos.*.p_gain": Key(
+        "-", "Position P Gain register (MX Kp = P/8; X, P K_PP = P/128)", DATASHEET, 1, 32_767
+    ),  # fmt: skip
+    "servos.*.i_gain": Key(
+        "-",
+        "Position I Gain register (MX Ki = I x 1000/2048; X, P I/65536)",
+        DATASHEET,
+        0,
+        32_767,
+    ),  # fmt: skip
+    "servos.*.d_gain": Key(
+        "-", "Position D Gain register (MX Kd = D x 4/1000; X, P D/16)", DATASHEET, 0, 32_767
+    ),  # fmt: skip
     "springs.*.ks_nm_per_deg": Key(
         "N m/deg",
         "spring stiffness",
-        "paper: 0.066; printable TPU springs 0.005-1 N m/deg",
+        "paper: 0.066; printable TPU springs 0.005-1 N m/deg; eq. 1 for a 45 N m servo: 3.1",
         0.005,
-        1.0,
+        10.0,
     ),  # fmt: skip
     "springs.*.damping_nm_s_per_rad": Key(
         "N m s/rad",
         "spring damping (Kelvin-Voigt)",
-        "TPU: up to a damping ratio of about 2",
+        "a damping ratio up to about 2 on loads up to a few kg m^2",
         0,
-        1.0,
+        100.0,
     ),
     "springs.*.design_deflection_deg": Key(
         "deg", "design deflection (safety limit)", "paper Table 2: 10 deg", 1, 45
@@ -181,7 +200,7 @@ KEYS: dict[str, Key] = {
         "switching threshold of the hybrid controller",
         "below the servo's cap; paper 0.2 N m",
         0.01,
-        10,
+        50,
     ),  # fmt: skip
     "springs.*.design": Key("path", "a spring.toml from sea-arm spring design (sets Ks)"),
     "springs.*.curve_csv": Key("path", "a torque-deflection curve replacing the linear law"),

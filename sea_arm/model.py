@@ -18,6 +18,7 @@ import pinocchio as pin
 from .errors import ModelError
 
 MOTOR_SUFFIX, SPRING_SUFFIX = "_motor", "_spring"
+LIMIT_UNSET_RAD = 1.0e6  # Pinocchio's limits of a joint without <limit> are huge, not infinite
 
 
 @dataclass(frozen=True)
@@ -40,12 +41,16 @@ class RobotModel:
         dof_names: Pinocchio's movable joint names, in its velocity order.
     """
 
-    def __init__(self, urdf_path: str | Path):
+    def __init__(self, urdf_path: str | Path, xml: str | None = None):
+        """``urdf_path``: the URDF file; or, with ``xml`` (the URDF's text), its name only."""
         self.urdf_path = Path(urdf_path)
-        if not self.urdf_path.is_file():
+        if xml is None and not self.urdf_path.is_file():
             raise ModelError(f"URDF {self.urdf_path} does not exist")
         try:
-            self.model = pin.buildModelFromUrdf(str(self.urdf_path))
+            if xml is None:
+                self.model = pin.buildModelFromUrdf(str(self.urdf_path))
+            else:
+                self.model = pin.buildModelFromXML(xml)
         except (RuntimeError, ValueError) as err:
             raise ModelError(f"{self.urdf_path} is not a valid URDF: {err}") from None
         self.data = self.model.createData()
@@ -57,6 +62,7 @@ class RobotModel:
             name: self.model.joints[self.model.getJointId(name)].idx_v for name in self.dof_names
         }
         self.seas, self.rigid = self._read_structure()
+        self.seas_by_name = {s.name: s for s in self.seas}
         self.servo_joints = {s.name: s.motor for s in self.seas}
         self.servo_joints.update({name: name for name in self.rigid})
         limits = zip(self.model.lowerPositionLimit, self.model.upperPositionLimit, strict=True)
@@ -96,6 +102,23 @@ class RobotModel:
         for name, value in positions.items():
             q[self.v_index[name]] = value
         return q
+
+    def sample_configurations(
+        self, count: int, rng: np.random.Generator, unlimited_rad: float = np.pi
+    ) -> np.ndarray:
+        """``count`` x nq configurations drawn uniformly within every joint's limits [rad] (a
+        joint without finite limits within +-``unlimited_rad``)."""
+        lower, upper = self.model.lowerPositionLimit, self.model.upperPositionLimit
+        limited = (np.abs(lower) < LIMIT_UNSET_RAD) & (np.abs(upper) < LIMIT_UNSET_RAD)
+        lower = np.where(limited, lower, -unlimited_rad)
+        upper = np.where(limited, upper, unlimited_rad)
+        return rng.uniform(lower, upper, size=(count, self.model.nq))
+
+    def largest_inertias(self, poses: int = 32, seed: int = 0) -> np.ndarray:
+        """The largest magnitude of each entry of M(q) over ``poses`` configurations drawn within
+        the limits (:meth:`sample_configurations`) [kg m^2]."""
+        sampled = self.sample_configurations(poses, np.random.default_rng(seed))
+        return np.max([np.abs(self.mass_matrix(q)) for q in sampled], axis=0)
 
     def set_armature(self, inertias_kg_m2: dict[str, float]) -> None:
         """Reflected rotor inertia [kg m^2] on each named joint's own coordinate (Pinocchio's

@@ -6,83 +6,21 @@ al., "Design and experimental validation of a 3D-printed torsional SEA"), or a m
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-RPM = 2.0 * math.pi / 60.0  # [rad/s per rpm]
+# the servo datasheets live in catalogue.py; these names stay importable from here
+from .catalogue import (  # noqa: F401
+    DYNAMIXEL,
+    PAPER_TORQUE_LIMIT_REGISTER,
+    REGISTER_FULL_SCALE,
+    RPM,
+    TICKS_PER_REV,
+    DynamixelDatasheet,
+)
+
 URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
 
-
-@dataclass(frozen=True)
-class DynamixelDatasheet:
-    """One Dynamixel MX model (ROBOTIS e-manual, docs/en/dxl/mx/)."""
-
-    name: str
-    gear_ratio: float
-    supply_v: tuple[float, ...]  # [V] datasheet operating points
-    stall_torque_nm: tuple[float, ...]  # [N m] at each supply_v
-    no_load_speed_rad_s: tuple[float, ...]  # [rad/s] at each supply_v
-    mass_kg: float
-    armature_kg_m2: float  # reflected rotor inertia; see urdf/README.md for its source
-
-    def at_supply(self, supply_v: float) -> tuple[float, float]:
-        """Stall torque [N m] and no-load speed [rad/s] at ``supply_v`` [V], linear in between."""
-        volts = self.supply_v
-        if not volts[0] <= supply_v <= volts[-1]:
-            raise ValueError(
-                f"supply {supply_v} V outside the datasheet's {volts[0]}-{volts[-1]} V"
-            )
-        for k in range(len(volts) - 1):
-            if supply_v <= volts[k + 1]:
-                w = (supply_v - volts[k]) / (volts[k + 1] - volts[k])
-                stall = self.stall_torque_nm[k] + w * (
-                    self.stall_torque_nm[k + 1] - self.stall_torque_nm[k]
-                )
-                speed = self.no_load_speed_rad_s[k] + w * (
-                    self.no_load_speed_rad_s[k + 1] - self.no_load_speed_rad_s[k]
-                )
-                return stall, speed
-        return self.stall_torque_nm[-1], self.no_load_speed_rad_s[-1]
-
-
-DYNAMIXEL = {
-    "MX-28": DynamixelDatasheet(
-        "MX-28",
-        193.0,
-        (11.1, 12.0, 14.8),
-        (2.3, 2.5, 3.1),
-        (50 * RPM, 55 * RPM, 67 * RPM),
-        0.077,
-        0.004,
-    ),
-    "MX-64": DynamixelDatasheet(
-        "MX-64",
-        200.0,
-        (11.1, 12.0, 14.8),
-        (5.5, 6.0, 7.3),
-        (58 * RPM, 63 * RPM, 78 * RPM),
-        0.135,
-        0.012,
-    ),
-    "MX-106": DynamixelDatasheet(
-        "MX-106",
-        225.0,
-        (11.1, 12.0, 14.8),
-        (8.0, 8.4, 10.0),
-        (41 * RPM, 45 * RPM, 55 * RPM),
-        0.153,
-        0.0266,
-    ),
-}
-
-TICKS_PER_REV = 4096  # MX 12-bit contactless absorbed encoder (e-manual): 0.088 deg/count
-REGISTER_FULL_SCALE = 1023  # Torque Limit and PID output full scale, protocol 1.0 (e-manual)
-
-# Calibration: the paper's load test (section 3.1) found T_max = 0.64 / 0.7 = 0.914 N m, well below
-# the MX-28's 2.5 N m stall torque at 12 V. We reproduce it with the Torque Limit register:
-# 374 / 1023 * 2.5 N m = 0.914 N m. The same register value is used for every servo of the family.
-PAPER_TORQUE_LIMIT_REGISTER = 374
 PAPER_KS_NM_PER_DEG = 0.066  # measured spring stiffness (paper, section 4.1)
 PAPER_DESIGN_DEFLECTION_DEG = 10.0  # paper, Table 2
 PAPER_ENCODER_RESOLUTION_DEG = 0.3  # paper, section 4.1
@@ -93,9 +31,9 @@ TPU_RETARDATION_TIME_S = 0.008
 
 
 def servo_max_torque_nm(model: str, supply_v: float, torque_limit: int) -> float:
-    """Maximum output torque of a servo [N m]: stall torque scaled by the Torque Limit register."""
-    stall, _ = DYNAMIXEL[model].at_supply(supply_v)
-    return stall * torque_limit / REGISTER_FULL_SCALE
+    """Maximum output torque of a servo [N m] at ``supply_v`` [V]: the stall torque scaled by the
+    Torque Limit register (MX), or the torque of the Current Limit register's current (X, P)."""
+    return DYNAMIXEL[model].torque_cap_nm(supply_v, torque_limit)
 
 
 def eq1_stiffness_nm_per_deg(max_torque_nm: float, deflection_deg: float = 10.0) -> float:

@@ -43,6 +43,9 @@ EQUILIBRIUM_ITERATIONS = 30  # fixed-point iterations for the springs' gravity d
 # Per controller period, warm-started from the last period: each iteration shrinks the error by
 # about max |dg/dtheta_s| / Ks (< 0.15 on the arm), and the reference moves little in 10 ms.
 FEEDFORWARD_ITERATIONS = 1
+# load-aware recovery (attach): the offset's acceleration I a stays under this share of tau0, so
+# that with the spring mode's overshoot (up to 2 I a) the return from a yield reads under tau0/2
+RECOVERY_INERTIAL_SHARE = 0.25
 
 
 def _scaled_spring(spring: SpringModel, plant) -> SpringModel:
@@ -86,6 +89,9 @@ class SeaRobot:
             test fixture would (single-joint mode); their servos and controllers are idle.
         armature: the flywheels of an earlier ``SeaRobot`` on the same body, to reuse (a
             reconfigured world); by default new ones are created.
+        load_aware: bound each SEA's recovery acceleration by its link's inertia,
+            :data:`RECOVERY_INERTIAL_SHARE` x tau0 / I (:func:`sea_arm.attach.attach` does; our
+            own robots keep the paper's exponential recovery).
     """
 
     def __init__(
@@ -97,6 +103,7 @@ class SeaRobot:
         rng: np.random.Generator | None = None,
         held_joints: tuple[str, ...] = (),
         armature: RotorArmature | None = None,
+        load_aware: bool = False,
     ):
         self.client_id, self.body_id, self.model, self.config = client_id, body_id, model, config
         self.rng = rng if rng is not None else np.random.default_rng(config.seed)
@@ -106,6 +113,7 @@ class SeaRobot:
         )
         self.dt_control = self.control_period_steps * self.dt_physics
         self.mode = config.controller.mode
+        self.load_aware = load_aware
         self.held_joints = tuple(held_joints)
         for name in self.held_joints:
             if name not in model.servo_joints:
@@ -159,14 +167,31 @@ class SeaRobot:
 
         ideal = config.sensors.ideal
         noise = 0.0 if ideal else math.radians(config.sensors.noise_std_deg)
-        servo_res = (
-            None if (ideal or not config.sensors.servo_quantisation) else SERVO_RESOLUTION_RAD
-        )
         spring_res = None if ideal else math.radians(config.sensors.encoder_resolution_deg)
-        self.servo_sensor = AngleSensor(servo_res, noise, self.rng)
+        # one servo encoder per resolution (4096 pulses a turn on the MX and X series, 1,003,846
+        # on the P series); they share the generator, so the draws keep the dof order
+        self.servo_sensor = AngleSensor(
+            SERVO_RESOLUTION_RAD if quantised else None, noise, self.rng
+        )
+        self._servo_sensors = {SERVO_RESOLUTION_RAD: self.servo_sensor}
+        for servo in self.servos.values():
+            if quantised and servo.resolution_rad not in self._servo_sensors:
+                self._servo_sensors[servo.resolution_rad] = AngleSensor(
+                    servo.resolution_rad, noise, self.rng
+                )
         self.spring_sensor = AngleSensor(spring_res, noise, self.rng)
+        # each dof's reading step, for the estimator's choice of its velocity filter
+        servo_of = {model.servo_joints[n]: self.servos[n] for n in self.servo_names}
+        spring_dofs = {s.spring for s in model.seas}
+        steps = [
+            (spring_res or 0.0)
+            if n in spring_dofs
+            else (servo_of[n].resolution_rad if quantised and n in servo_of else 0.0)
+            for n in model.dof_names
+        ]
+        tau0 = {s.name: config.springs[s.name].tau0_nm for s in model.seas}
         self.estimator = InteractionEstimator(
-            model, self.springs, config.estimator, self.dt_control
+            model, self.springs, config.estimator, self.dt_control, quiet=(steps, tau0)
         )
 
         self._build_slots()
@@ -177,6 +202,8 @@ class SeaRobot:
         self._configure_armature(armature)
         self.step_count = 0
         self.is_reset = False  # step() needs a reset() first
+        # attach(): the client's time step and gravity as read then, checked at every step
+        self._physics_watch: tuple[float, tuple[float, float, float]] | None = None
         self.last_commands: dict[str, HybridCommand] = {}
         self.last_readings: dict[str, JointReading] = {}
         self.last_tau_interaction: dict[str, float] = {}
@@ -219,10 +246,13 @@ class SeaRobot:
         assert [model.v_index[n] for n in model.dof_names] == list(range(len(model.dof_names)))
         springs = {s.spring for s in model.seas}
         unmanaged = set(self.unmanaged)
+        servo_of = {model.servo_joints[n]: self.servos[n] for n in self.servo_names}
         self._readers = [  # per dof, in Pinocchio order: which sensor reads it
             "spring" if n in springs else ("true" if n in unmanaged else "servo")
             for n in model.dof_names
         ]
+        self._read_fns = [self._reader(kind, servo_of.get(n)) for kind, n in
+                          zip(self._readers, model.dof_names, strict=True)]  # fmt: skip
         self._unmanaged_v = [model.v_index[n] for n in self.unmanaged]
         self._last_values = [0.0] * len(model.dof_names)
         self._sea_v = [
@@ -237,16 +267,37 @@ class SeaRobot:
             for n in self.servo_names
         ]
         self._ff_rigid = [(slot_of[n], model.v_index[n]) for n in model.rigid if n in self.servos]
-        self._ff_seas = [
+        self._ff_seas = [  # a locked spring does not deflect (None)
             (
                 slot_of[s.name],
                 model.v_index[s.motor],
                 model.v_index[s.spring],
-                None if s.name in self.locked_seas else self.springs[s.name].stiffness_nm_per_rad,
+                None if s.name in self.locked_seas else self.springs[s.name].deflection_for_torque,
             )
             for s in model.seas
         ]
         self._ff_deflection = [0.0] * len(model.seas)
+
+    def _reader(self, kind: str, servo: DynamixelServo | None):
+        """The function reading one dof's angle [rad] (its sensor's ``read``)."""
+        if kind == "spring":
+            return self.spring_sensor.read
+        if kind == "true":
+            return float
+        sensors = self._servo_sensors
+        if servo is not None and self.servo_sensor.resolution_rad is not None:
+            return sensors[servo.resolution_rad].read
+        return self.servo_sensor.read
+
+    def sensors(self) -> list[AngleSensor]:
+        """Every angle sensor: the servo encoders (one per resolution) and the spring encoder."""
+        return [*self._servo_sensors.values(), self.spring_sensor]
+
+    def set_sensor_rng(self, rng: np.random.Generator) -> None:
+        """Draw every sensor's noise from ``rng`` from now on."""
+        self.rng = rng
+        for sensor in self.sensors():
+            sensor.rng = rng
 
     def reset_peaks(self) -> None:
         """Start the per-step peak tracking afresh (done by :meth:`reset`)."""
@@ -282,6 +333,14 @@ class SeaRobot:
     def _build_controllers(self) -> None:
         cfg = self.config.controller
         self.controller_params: dict[str, HybridParams] = {}
+        recovery = dict.fromkeys(self.servo_names, math.inf)
+        if self.load_aware and self.springs:
+            inertias = self.model.largest_inertias()
+            for name in self.springs:
+                v = self.model.v_index[self.model.seas_by_name[name].spring]
+                inertia = float(inertias[v, v])
+                tau0 = self.config.springs[name].tau0_nm
+                recovery[name] = RECOVERY_INERTIAL_SHARE * tau0 / max(inertia, 1e-9)
         for name in self.servo_names:
             joint = self.model.servo_joints[name]
             lower, upper = self.model.position_limits[joint]
@@ -305,6 +364,7 @@ class SeaRobot:
                 compensation_gain=cfg.compensation_gain_rad_per_s_per_nm,
                 max_rate_rad_s=cfg.max_speed_fraction * servo.no_load_speed_rad_s,
                 recovery_time_constant_s=cfg.recovery_time_constant_s,
+                recovery_acceleration_rad_s2=recovery[name],
                 hysteresis_nm=cfg.hysteresis_nm,
                 min_dwell_s=cfg.min_dwell_s,
                 guard_deflection_rad=(
@@ -427,8 +487,9 @@ class SeaRobot:
     def equilibrium(self, arm_angles: dict[str, float]) -> dict[str, float]:
         """URDF joint angles [rad] at which the springs hold gravity with the arm at ``arm_angles``.
 
-        Solves :math:`K_s\\theta_s = -g_s(q)` by fixed-point iteration from zero deflection
-        (rigid mode: no deflection).
+        Solves :math:`\\tau_e(\\theta_s) = -g_s(q)` with the spring's full static law
+        :math:`\\tau_e` (elastic law and hard stop, :meth:`SpringModel.deflection_for_torque`) by
+        fixed-point iteration from zero deflection (rigid mode: no deflection).
         """
         self._ff_deflection = [0.0] * len(self.model.seas)
         return self.feedforward(arm_angles, EQUILIBRIUM_ITERATIONS)[1]
@@ -457,9 +518,9 @@ class SeaRobot:
                 q[motor_v] = refs[slot] - deflection[i]
                 q[spring_v] = deflection[i]
             gravity = self.model.gravity(np.array(q)).tolist()
-            for i, (_, _, spring_v, ks) in enumerate(self._ff_seas):
-                # a locked spring does not deflect (ks None)
-                deflection[i] = -gravity[spring_v] / ks if ks else 0.0
+            for i, (_, _, spring_v, inverse) in enumerate(self._ff_seas):
+                # the full static law, hard stop included; a locked spring does not deflect
+                deflection[i] = inverse(-gravity[spring_v]) if inverse else 0.0
         for i, (slot, motor_v, spring_v, _) in enumerate(self._ff_seas):
             q[motor_v] = refs[slot] - deflection[i]
             q[spring_v] = deflection[i]
@@ -476,6 +537,7 @@ class SeaRobot:
         self._ff_deflection = [0.0] * len(self.model.seas)  # cold start: resets are repeatable
         ff, positions = self.feedforward(arm_angles)
         gravity = self.model.gravity(self.model.q_from_dict(positions))
+        self._refuse_past_stop(arm_angles, positions, gravity)
         cid, body = self.client_id, self.body_id
         for name, value in positions.items():
             pb.resetJointState(
@@ -516,16 +578,38 @@ class SeaRobot:
         self.estimator.reset()
         self.measure()
 
+    def _refuse_past_stop(
+        self, arm_angles: dict[str, float], positions: dict[str, float], gravity: np.ndarray
+    ) -> None:
+        """A one-line error where a spring's equilibrium at ``arm_angles`` lies past its stop:
+        the spring would sit on its coils, no SEA any more."""
+        for sea in self.model.seas:
+            if sea.name in self.locked_seas:
+                continue
+            spring = self.springs[sea.name]
+            deflection = positions[sea.spring]
+            if abs(deflection) <= spring.hard_stop_rad + 1e-12:
+                continue
+            load = -float(gravity[self.model.v_index[sea.spring]])
+            linear = load / spring.stiffness_nm_per_rad
+            raise ConfigError(
+                f"arm_angles[{sea.name!r}]",
+                arm_angles.get(sea.name, 0.0),
+                f"an arm angle the spring can hold: gravity loads it with {abs(load):.3g} N m "
+                f"there, past its {math.degrees(spring.hard_stop_rad):.3g} deg stop "
+                f"({spring.stop_torque_nm:.3g} N m; the elastic law alone would need "
+                f"{math.degrees(linear):.1f} deg): a stiffer spring, a stronger servo or "
+                "another pose (sea-arm check)",
+            )
+
     # --- the loop --------------------------------------------------------------------------------
 
     def measure(self) -> dict[str, JointReading]:
         """Read the sensors and estimate the interaction torques (a controller-period operation)."""
         states = pb.getJointStates(self.body_id, self._all_indices, physicsClientId=self.client_id)
         self._fresh_states = states if self._states_shared else None
-        servo_read, spring_read = self.servo_sensor.read, self.spring_sensor.read
         # dof_names is Pinocchio's order, so the readings are the configuration vector itself
-        readers = {"spring": spring_read, "servo": servo_read, "true": float}
-        values = [readers[r](st[0]) for r, st in zip(self._readers, states, strict=False)]
+        values = [read(st[0]) for read, st in zip(self._read_fns, states, strict=False)]
         self._last_values = values
         tau = self.estimator.estimate(np.array(values))
         readings = {}
@@ -638,6 +722,8 @@ class SeaRobot:
                 "SeaRobot.step() before reset(): call robot.reset({joint: angle}) once first "
                 "(it puts the arm at rest and starts the controllers)"
             )
+        if self._physics_watch is not None:
+            self._check_physics()
         tick = self.step_count % self.control_period_steps == 0
         if tick:
             if references and not self._servo_set.issuperset(references):
@@ -646,6 +732,31 @@ class SeaRobot:
         self.apply_actuators()
         self.step_count += 1
         return tick
+
+    def watch_physics(self) -> None:
+        """Check at every :meth:`step` that the client's time step and gravity are still those
+        this robot was built for (:func:`sea_arm.attach.attach` turns it on; about 2.6 us a
+        step): the servo model, the controller periods and the gravity model depend on them."""
+        gravity = self.model.model.gravity.linear
+        self._physics_watch = (self.dt_physics, (gravity[0], gravity[1], gravity[2]))
+
+    def _check_physics(self) -> None:
+        params = pb.getPhysicsEngineParameters(physicsClientId=self.client_id)
+        dt, gravity = self._physics_watch
+        step = params["fixedTimeStep"]
+        if abs(step - dt) > 1e-12 * dt:
+            raise SeaArmError(
+                f"the client's time step changed after attach: {step:g} s, the robot was "
+                f"attached at {dt:g} s (its servo model and controller periods depend on it): "
+                "call pybullet.setTimeStep before attach(), or attach again"
+            )
+        now = tuple(params[f"gravityAcceleration{axis}"] for axis in "XYZ")
+        if any(abs(a - b) > 1e-9 for a, b in zip(now, gravity, strict=True)):
+            raise SeaArmError(
+                f"the client's gravity changed after attach: {list(now)} m/s^2, the robot was "
+                f"attached with {list(gravity)} m/s^2 (its gravity model uses it): call "
+                "pybullet.setGravity before attach(), or attach again"
+            )
 
     def servo_torques(self) -> dict[str, float]:
         """Torques the servos applied in the last physics step [N m]."""

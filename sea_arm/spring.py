@@ -5,6 +5,9 @@
     \\tau_s = -K_s\\,\\theta_s - c_s\\,\\dot\\theta_s
               - K_{stop}\\,\\mathrm{sign}(\\theta_s)\\,\\max(0, |\\theta_s| - \\theta_{stop})
 
+:meth:`SpringModel.deflection_for_torque` inverts the static law, the stop included: the
+equilibrium :func:`sea_arm.robot.SeaRobot.reset` solves.
+
 A tabulated torque-deflection curve (``springs.NAME.curve_csv``) replaces
 :math:`K_s\\theta_s` by its piecewise-linear interpolation (:class:`TabulatedSpringModel`), linear
 extrapolation past the table's ends; damping and the hard stop stay. :math:`\\tau_s` [N m] is the
@@ -66,6 +69,38 @@ class SpringModel:
             tau -= math.copysign(self.stop_stiffness_nm_per_rad * excess, deflection)
         return tau
 
+    def elastic_torque(self, deflection: float) -> float:
+        """The elastic law without the stop, :math:`K_s\\theta_s` [N m] at ``deflection`` [rad]."""
+        return self.stiffness_nm_per_rad * deflection
+
+    @property
+    def stop_torque_nm(self) -> float:
+        """The largest torque the spring holds before its coils touch [N m] (the smaller of the
+        two sides)."""
+        return min(
+            self.elastic_torque(self.hard_stop_rad), -self.elastic_torque(-self.hard_stop_rad)
+        )
+
+    def deflection_for_torque(self, torque_nm: float) -> float:
+        """The deflection [rad] at which the full static law (elastic law and hard stop) holds
+        ``torque_nm`` [N m]: the inverse of ``-torque(deflection, 0)``. Past the stop the
+        stop's stiffness adds to the spring's, as in :meth:`torque`."""
+        stop = self.hard_stop_rad
+        side = 1.0 if torque_nm >= 0.0 else -1.0
+        at_stop = side * self.elastic_torque(side * stop)
+        if abs(torque_nm) <= at_stop:
+            return self._elastic_inverse(torque_nm)
+        # past the stop: the elastic law's slope at the stop plus the stop's stiffness
+        slope = self.local_stiffness(side * stop) + self.stop_stiffness_nm_per_rad
+        return side * (stop + (abs(torque_nm) - at_stop) / slope)
+
+    def local_stiffness(self, deflection: float) -> float:
+        """Slope of the elastic law at ``deflection`` [N m/rad]."""
+        return self.stiffness_nm_per_rad
+
+    def _elastic_inverse(self, torque_nm: float) -> float:
+        return torque_nm / self.stiffness_nm_per_rad
+
 
 @dataclass(frozen=True)
 class TabulatedSpringModel(SpringModel):
@@ -89,3 +124,19 @@ class TabulatedSpringModel(SpringModel):
         if excess > 0.0:
             tau -= math.copysign(self.stop_stiffness_nm_per_rad * excess, deflection)
         return tau
+
+    def local_stiffness(self, deflection: float) -> float:
+        """Slope of the tabulated curve at ``deflection`` [N m/rad]."""
+        x = self.deflection_table_rad
+        return self.slopes[min(max(bisect.bisect_right(x, deflection) - 1, 0), len(x) - 2)]
+
+    def _elastic_inverse(self, torque_nm: float) -> float:
+        """The deflection of the (monotonic) curve at ``torque_nm``, by bisection [rad]."""
+        low, high = -self.hard_stop_rad, self.hard_stop_rad
+        for _ in range(60):
+            mid = 0.5 * (low + high)
+            if self.elastic_torque(mid) < torque_nm:
+                low = mid
+            else:
+                high = mid
+        return 0.5 * (low + high)
