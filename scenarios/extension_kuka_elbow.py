@@ -3,9 +3,11 @@ its elbow turned into an SEA, run in a plain user-written PyBullet loop with a p
 
     python scenarios/extension_kuka_elbow.py
 
-The elbow (lbr_iiwa_joint_4) gets an MX-106 at 14.8 V with its full Torque Limit (10 N m) and the
-eq. 1 spring (0.7 N m/deg); the other six joints stay under the user's own PyBullet position
-control. An 8 N push at the flange from t = 1 to 2 s makes the elbow yield, then it returns.
+The elbow (lbr_iiwa_joint_4) gets a Dynamixel PH54-100-S500-R (24 V, Current Limit at its
+continuous 25.3 N m) and the eq. 1 spring (1.77 N m/deg): the forearm's gravity load reaches
+14.6 N m in the arm's range, past an MX-106's 10 N m, which the design check refuses. The other
+six joints stay under the user's own PyBullet position control. A 15 N push at the flange from
+t = 1 to 2 s makes the elbow yield, then it returns.
 """
 
 import math
@@ -20,11 +22,11 @@ from sea_arm.config import ControllerConfig
 
 ELBOW, BEND = "lbr_iiwa_joint_4", -1.95  # [rad]: the forearm hanging near its balance point
 HOLD = {"lbr_iiwa_joint_2": 1.2}  # the user's own joints [rad]; the rest at 0
-PUSH_N = 8.0  # [N] at the flange, about 3 N m about the elbow: over its 1.75 N m threshold
+PUSH_N = 15.0  # [N] at the flange, about 5.6 N m about the elbow: over its 4.43 N m threshold
 
 source = os.path.join(pybullet_data.getDataPath(), "kuka_iiwa", "model.urdf")
 urdf = os.path.join(tempfile.mkdtemp(), "kuka_sea.urdf")
-seaify(source, {ELBOW: "mx106-full"}, urdf)  # also writes kuka_sea.sea.toml
+seaify(source, {ELBOW: "ph54-100-eq1"}, urdf)  # also writes kuka_sea.sea.toml
 
 client = p.connect(p.DIRECT)
 p.setGravity(0, 0, -9.81, physicsClientId=client)

@@ -130,12 +130,14 @@ class TabulatedSpringModel(SpringModel):
         x = self.deflection_table_rad
         return self.slopes[min(max(bisect.bisect_right(x, deflection) - 1, 0), len(x) - 2)]
 
-    def _elastic_inverse(self, torque_nm: float) -> float:
-        """The deflection of the (monotonic) curve at ``torque_nm``, by bisection [rad]."""
-        low, high = -self.hard_stop_rad, self.hard_stop_rad
-        for _ in range(60):
+    def deflection_for_torque(self, torque_nm: float) -> float:
+        """The deflection [rad] at which the curve and the hard stop hold ``torque_nm`` [N m],
+        by bisection (the curve is monotonic; past the stop both act, as in :meth:`torque`)."""
+        reach = self.hard_stop_rad + abs(torque_nm) / self.stop_stiffness_nm_per_rad
+        low, high = -reach - self.hard_stop_rad, reach + self.hard_stop_rad
+        for _ in range(60):  # 2^-60 of the bracket
             mid = 0.5 * (low + high)
-            if self.elastic_torque(mid) < torque_nm:
+            if -self.torque(mid, 0.0) < torque_nm:
                 low = mid
             else:
                 high = mid

@@ -64,7 +64,7 @@ def test_round_trip_gives_our_arms_dynamics(tmp_path):
 
 def test_seaified_urdf_passes_the_consistency_checks(tmp_path, capfd):
     out = tmp_path / "kuka_sea.urdf"
-    seaify(KUKA, {"lbr_iiwa_joint_4": "mx106-full"}, out)
+    seaify(KUKA, {"lbr_iiwa_joint_4": "ph54-100-eq1"}, out)
     capfd.readouterr()
     client = pb.connect(pb.DIRECT)
     try:
@@ -81,7 +81,7 @@ def test_seaified_urdf_passes_the_consistency_checks(tmp_path, capfd):
 def _kuka_world(tmp_path, client=None):
     urdf = tmp_path / "kuka_sea.urdf"
     if not urdf.exists():
-        seaify(KUKA, {"lbr_iiwa_joint_4": "mx106-full"}, urdf)
+        seaify(KUKA, {"lbr_iiwa_joint_4": "ph54-100-eq1"}, urdf)
     client = pb.connect(pb.DIRECT) if client is None else client
     pb.setGravity(0, 0, -9.81, physicsClientId=client)
     pb.setTimeStep(0.001, physicsClientId=client)
@@ -232,7 +232,8 @@ def test_bad_inputs_are_refused(tmp_path, capsys):
     assert main(["seaify", KUKA, "--joint", "lbr_iiwa_joint_4=nope", "--out", str(out)]) == 2
     err = capsys.readouterr().err
     assert "nope" in err and "mx28-tpu" in err and "Traceback" not in err
-    assert main(["seaify", KUKA, "--joint", "lbr_iiwa_joint_4", "--out", str(out)]) == 0
+    # the default preset (the paper's MX-28) on a joint it can hold: the KUKA's last one
+    assert main(["seaify", KUKA, "--joint", "lbr_iiwa_joint_7", "--out", str(out)]) == 0
     assert out.with_suffix(".sea.toml").exists()
 
 
@@ -296,7 +297,7 @@ def test_attach_api_errors_are_clear(tmp_path):
 
     urdf = tmp_path / "kuka_sea.urdf"
     kuka = f"{pybullet_data.getDataPath()}/kuka_iiwa/model.urdf"
-    seaify(kuka, {"lbr_iiwa_joint_4": "mx106-full"}, urdf)
+    seaify(kuka, {"lbr_iiwa_joint_4": "ph54-100-eq1"}, urdf)
     client = pb.connect(pb.DIRECT)
     try:
         pb.setTimeStep(0.001, physicsClientId=client)
