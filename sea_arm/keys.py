@@ -311,6 +311,25 @@ KEYS: dict[str, Key] = {
     "scenario.step_s": Key("s", "time per step", "", 0.01, 60),
     "scenario.range_deg": Key("deg", "deflection range swept", "the spring's travel", 0.1, 60),
     "scenario.yield_deg": Key("deg", "deflection at which the load test stops", "", 0.01, 60),
+    "scenario.fine_mass_g": Key(
+        "g", "each mass of the fine load test (bench-identify)", "a few % of a cap", 1, 1000
+    ),  # fmt: skip
+    "scenario.fine_step_s": Key("s", "time per mass of the fine load test", "", 0.01, 60),
+    "scenario.mass_rise_s": Key("s", "a mass lowered onto the string over", "a person", 0.0, 5),
+    "scenario.pluck_torque_nm": Key(
+        "N m",
+        "push released at once for a free ring-down",
+        "inside the spring's design range",
+        0,
+        5,
+        low_open=True,
+    ),  # fmt: skip
+    "scenario.plucks": Key("-", "plucks (alternating in sign)", "", 1, 100),
+    "scenario.pluck_hold_s": Key("s", "each pluck's hold before the release", "", 0.01, 60),
+    "scenario.ring_s": Key("s", "free ring-down recorded after each release", "", 0.05, 60),
+    "scenario.goal_step_deg": Key(
+        "deg", "the servo's step out and back, nobody touching", "the bench's travel", -100, 100
+    ),  # fmt: skip
 }
 
 

@@ -1,0 +1,1 @@
+"""Identification of an SEA from a bench recording (``sea-arm identify``)."""
