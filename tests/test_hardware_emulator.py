@@ -96,3 +96,24 @@ def test_protocol_2_bus_watchdog_freezes_the_goal():
         assert bus.read(1, table["torque_enable"].address, 1) == 1  # it stops; torque stays on
         bus.write(1, table["bus_watchdog"].address, 1, 0)  # clears the error
         bus.write(1, table["goal_position"].address, 4, 2100)
+
+
+def test_the_serial_line_encoder_reads_the_emulated_spring():
+    """The encoder as a separate serial line (one signed count a line) instead of a bus device."""
+    from sea_arm.hardware.session import BenchOnBus, HardwareOptions
+
+    config = build_config("bench-fixed")
+    with Emulator(config, protocol=1, encoder_id=None, serial_encoder=True) as emu:
+        options = HardwareOptions(port=emu.port, encoder=f"serial:{emu.line_port}@115200")
+        bench = BenchOnBus(config, options)
+        assert "serial" in bench.open()["encoder"]
+        bench.put("goal_position", 1024 + 1024)
+        bench.put("torque_enable", 1)
+        time.sleep(1.0)
+        reading = bench.read()
+        truth = emu.sea.deflection_rad
+        bench.put("torque_enable", 0)
+        bench.close()
+    count = 2 * math.pi / emu.encoder_counts_per_rev
+    assert abs(reading.spring_rad) > 2 * count  # the arm's weight deflects it (1.1 deg)
+    assert reading.spring_rad == pytest.approx(truth, abs=1.5 * count)

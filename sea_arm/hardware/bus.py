@@ -13,6 +13,8 @@ Every failure is a :class:`BusError` naming the device, the register and the SDK
 
 from __future__ import annotations
 
+import contextlib
+
 from ..errors import SeaArmError
 
 
@@ -48,6 +50,14 @@ class DynamixelBus:
         if self.is_open:
             self.port.closePort()
             self.is_open = False
+
+    def recover(self) -> None:
+        """Forget a transaction an interrupt cut short (the SDK marks the port busy from sending
+        an instruction until its status packet is in) and drop what is in the input buffer."""
+        if self.is_open:
+            self.port.is_using = False
+            with contextlib.suppress(Exception):
+                self.port.clearPort()
 
     def __enter__(self) -> DynamixelBus:
         return self.open()

@@ -23,7 +23,8 @@ The spring encoder as "a second Dynamixel-style device" (``ENCODER``): sea-arm's
 (model number 0x5EA1), for a microcontroller reading the spring's encoder and answering on the
 bus; it reports the spring's deflection in its Present Position register, at the servo's address
 and size (so one bulk or sync read gets both), as a signed count from its zero at
-``counts_per_rev`` counts per revolution.
+``counts_per_rev`` counts per revolution; on protocol 2.0 it also has its board's supply voltage
+and temperature at the servo's addresses, so one Sync Read of the servo's block covers it.
 """
 
 from __future__ import annotations
@@ -88,7 +89,8 @@ _MX_2 = (
 _ENCODER_1 = (("model_number", 0, 2, 0, False), ("firmware", 2, 1, 1, False), ("id", 3, 1, 2),
               ("present_position", 36, 2, 0, False))  # fmt: skip
 _ENCODER_2 = (("model_number", 0, 2, 0, False), ("firmware", 6, 1, 1, False), ("id", 7, 1, 2),
-              ("present_position", 132, 4, 0, False))  # fmt: skip
+              ("present_position", 132, 4, 0, False), ("present_voltage", 144, 2, 50, False),
+              ("present_temperature", 146, 1, 30, False))  # fmt: skip
 
 # (model, protocol) -> table; model numbers from the e-manual
 TABLES = {

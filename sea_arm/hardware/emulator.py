@@ -352,8 +352,11 @@ class Emulator:
         if device is self.servo:
             if self.protocol == 2 and self.watchdog_tripped and self.servo.get("bus_watchdog") == 0:
                 self.watchdog_tripped = False  # writing 0 clears the error (e-manual)
-            if was_led == 0 and self.servo.get("led") == 1 and self.scenario_start_s is None:
+            led = self.servo.get("led")
+            if was_led == 0 and led == 1 and self.scenario_start_s is None:
                 self.scenario_start_s = self.time_s  # the person starts the time line
+            elif was_led == 1 and led == 0:
+                self.scenario_start_s = None  # and stops; the next run starts it again
             self._sync_servo()
         return ok
 

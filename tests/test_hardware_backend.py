@@ -1,0 +1,150 @@
+"""The hardware backend against the emulated bus (separate processes, as on a bench): hw check
+writes nothing; hw run bench-fixed writes the simulation's results folder with the simulation's
+switch count; SIGTERM and SIGKILL mid-run leave the servo torque-off (SIGKILL through the
+watchdog process; without it the servo keeps its torque, as MX 1.0 firmware does); a tripped
+limit torques off."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import sea_arm
+from sea_arm.runner import build_config, run_scenario
+
+ROOT = Path(sea_arm.__file__).resolve().parents[1]
+ENV = {**os.environ, "PYTHONPATH": str(ROOT)}
+OFF_WITHIN_S = 2.0  # torque off after a kill, at the latest [s]
+START_WITHIN_S = 30.0  # the run reaches its scenario (LED on) [s], on a loaded 2-core machine
+FAST_START = ["--move-s", "0.5", "--settle-s", "0.3"]
+
+
+class EmulatorProcess:
+    def __init__(self, tmp: Path, *extra: str):
+        self.status = tmp / "status.json"
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "sea_arm.cli", "hw", "emulate", "bench-fixed", "--status",
+             str(self.status), *extra],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV,
+        )  # fmt: skip
+        line = self.process.stdout.readline()
+        assert line.startswith("port: "), line + self.process.stderr.read()
+        self.port = line.split()[1]
+        self.wait(lambda s: True)
+
+    def read(self) -> dict:
+        return json.loads(self.status.read_text())
+
+    def wait(self, condition, within_s: float = START_WITHIN_S) -> dict:
+        deadline = time.monotonic() + within_s
+        while time.monotonic() < deadline:
+            try:
+                state = self.read()
+                if condition(state):
+                    return state
+            except (FileNotFoundError, json.JSONDecodeError):
+                pass
+            time.sleep(0.02)
+        raise AssertionError(f"emulator state not reached in {within_s} s")
+
+    def torque(self) -> int:
+        return self.read()["devices"]["1"]["torque_enable"]
+
+    def stop(self) -> None:
+        self.process.send_signal(signal.SIGTERM)
+        self.process.communicate(timeout=10)
+
+
+@pytest.fixture(scope="module")
+def emulator(tmp_path_factory):
+    emu = EmulatorProcess(tmp_path_factory.mktemp("emulator"))
+    yield emu
+    emu.stop()
+
+
+def hw_run(port: str, out: Path, *extra: str) -> subprocess.Popen:
+    command = [sys.executable, "-m", "sea_arm.cli", "hw", "run", "bench-fixed", "--port", port,
+               "--out", str(out), "--quiet", *extra]  # fmt: skip
+    return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            env=ENV)  # fmt: skip
+
+
+def test_hw_check_reads_and_writes_nothing(emulator, capsys):
+    from sea_arm.cli import main
+
+    before = emulator.read()
+    assert main(["hw", "check", "--port", emulator.port, "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["ok"] and report["devices"]["servo"]["model"] == "MX-28"
+    assert any("torque_limit is 1023; hw run writes 374" in n for n in report["notes"])
+    after = emulator.wait(lambda s: s["instructions"] > before["instructions"])
+    assert after["devices"]["1"]["writes"] == before["devices"]["1"]["writes"]
+
+
+def test_hw_run_bench_fixed_matches_the_simulation(emulator, tmp_path):
+    run = hw_run(emulator.port, tmp_path / "hw")
+    simulated = run_scenario("bench-fixed", build_config("bench-fixed"), tmp_path / "sim",
+                             replay=False, report=False)  # fmt: skip
+    out, err = run.communicate(timeout=120)
+    assert run.returncode == 0, err
+    folder = tmp_path / "hw"
+    assert {"config.toml", "metrics.json", "log.npz", "fixed_reference.png",
+            "report.html"} <= {p.name for p in folder.iterdir()}  # fmt: skip
+    metrics = json.loads((folder / "metrics.json").read_text())
+    assert metrics["switch_count"] == simulated["switch_count"] == 2
+    assert metrics["recovery_time_s"] == pytest.approx(simulated["recovery_time_s"], abs=0.2)
+    assert metrics["torque_off_at_end"] and emulator.torque() == 0
+    assert metrics["bus"]["periods"] == 1200 and metrics["bus"]["missed_reads"] <= 3
+    assert metrics["backend"].startswith("hardware")
+
+
+@pytest.mark.parametrize("how", ["SIGTERM", "SIGKILL"])
+def test_a_killed_run_leaves_the_servo_torque_off(emulator, tmp_path, how):
+    run = hw_run(emulator.port, tmp_path / "hw", *FAST_START)
+    emulator.wait(lambda s: s["scenario_started"] and s["devices"]["1"]["torque_enable"] == 1)
+    time.sleep(0.5)
+    run.send_signal(getattr(signal, how))
+    run.communicate(timeout=20)
+    state = emulator.wait(lambda s: s["devices"]["1"]["torque_enable"] == 0, OFF_WITHIN_S)
+    assert state["devices"]["1"]["led"] == 0
+    if how == "SIGTERM":
+        assert run.returncode == 130
+        metrics = json.loads((tmp_path / "hw" / "metrics.json").read_text())
+        assert metrics["interrupted"] == "while running" and metrics["torque_off_at_end"]
+
+
+def test_without_the_watchdog_a_sigkill_leaves_the_torque_on(emulator, tmp_path):
+    """What MX protocol 1.0 firmware does when its controller dies: it keeps its last goal."""
+    from sea_arm.hardware.bus import DynamixelBus
+
+    run = hw_run(emulator.port, tmp_path / "hw", *FAST_START, "--no-watchdog")
+    emulator.wait(lambda s: s["scenario_started"])
+    run.send_signal(signal.SIGKILL)
+    run.communicate(timeout=20)
+    time.sleep(OFF_WITHIN_S)
+    assert emulator.torque() == 1
+    with DynamixelBus(emulator.port, 1_000_000, 1) as bus:  # the person's own torque-off
+        bus.write(1, 24, 1, 0)
+        bus.write(1, 25, 1, 0)
+    assert emulator.wait(lambda s: s["devices"]["1"]["torque_enable"] == 0, OFF_WITHIN_S)
+
+
+def test_a_hot_servo_trips_the_run(tmp_path):
+    emu = EmulatorProcess(tmp_path, "--fault", "temperature_c=90@0.5")
+    try:
+        run = hw_run(emu.port, tmp_path / "hw", *FAST_START)
+        _, err = run.communicate(timeout=60)
+        assert run.returncode == 3
+        assert err.startswith("error: hardware limit at t = ") and err.count("\n") == 1
+        assert "servo temperature [C] 90 > 70" in err
+        metrics = json.loads((tmp_path / "hw" / "metrics.json").read_text())
+        assert metrics["tripped"] and metrics["torque_off_at_end"] and emu.torque() == 0
+    finally:
+        emu.stop()
