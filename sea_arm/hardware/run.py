@@ -44,6 +44,7 @@ OVERRUN_FACTOR = 1.5  # a period that took this many nominal periods is an overr
 
 
 def _reference(scenario: str, config: Config, no_load_speed: float):
+    """``t -> (arm-angle reference [rad], its rate [rad/s])`` of the scenario, as simulated."""
     from ..scenarios.bench import _sine
 
     p = config.scenario
@@ -51,7 +52,12 @@ def _reference(scenario: str, config: Config, no_load_speed: float):
         angle = math.radians(p.reference_deg)
         return lambda t: (angle, 0.0)
     sine, _ = _sine(p, no_load_speed, JOINT)
-    return lambda t: (lambda a, v: (a[JOINT], v[JOINT]))(*sine(t))
+
+    def reference(t: float) -> tuple[float, float]:
+        angles, rates = sine(t)
+        return angles[JOINT], rates[JOINT]
+
+    return reference
 
 
 def run_on_hardware(scenario: str, config: Config, out: Path, options: HardwareOptions,
