@@ -173,9 +173,9 @@ REACH_MARGIN = 0.1  # the corners' stiffness is trusted to 10 % as the envelope'
 
 
 def _check_reachable(target, material, config, base) -> None:
-    """Stiffness grows with coil thickness and axial thickness and falls with the spire count:
-    the fewest spires, thickest coil and thickest print bound the envelope from above, the most
-    spires, thinnest coil and thinnest print from below. Two FEA solves per family."""
+    """Stiffness grows with coil thickness and axial thickness; with the spire count it falls
+    for a spiral and rises for parallel arms: the four corners of (spires, coil) per family,
+    at the thickest and thinnest print, bound the envelope. Four FEA solves per family."""
     goal = target.stiffness_nm_per_rad * math.pi / 180.0
     if target.thickness_m is None:
         t_lo, t_hi = config.min_thickness_m * 1e3, config.max_thickness_m * 1e3
@@ -183,19 +183,18 @@ def _check_reachable(target, material, config, base) -> None:
         t_lo = t_hi = target.thickness_m * 1e3
     highest, lowest = 0.0, math.inf
     for family in config.families:
-        corners = ((min(config.spires), max(config.coil_thickness_m), t_hi),
-                   (max(config.spires), min(config.coil_thickness_m), t_lo))  # fmt: skip
-        for spires, coil, thickness_mm in corners:
-            try:
-                geometry = dataclasses.replace(base, family=family, spires=spires,
-                                               coil_thickness_m=coil)  # fmt: skip
-            except DesignError:
-                return  # an invalid corner: let the sweep say what is valid
-            row = evaluate(geometry, target, material, config)
-            if "ks_per_mm_nm_per_deg" not in row:
-                return
-            ks = row["ks_per_mm_nm_per_deg"] * thickness_mm
-            highest, lowest = max(highest, ks), min(lowest, ks)
+        for spires in (min(config.spires), max(config.spires)):
+            for coil in (min(config.coil_thickness_m), max(config.coil_thickness_m)):
+                try:
+                    geometry = dataclasses.replace(base, family=family, spires=spires,
+                                                   coil_thickness_m=coil)  # fmt: skip
+                except DesignError:
+                    return  # an invalid corner: let the sweep say what is valid
+                row = evaluate(geometry, target, material, config)
+                if "ks_per_mm_nm_per_deg" not in row:
+                    return
+                per_mm = row["ks_per_mm_nm_per_deg"]
+                highest, lowest = max(highest, per_mm * t_hi), min(lowest, per_mm * t_lo)
     if goal > highest * (1 + REACH_MARGIN) or goal < lowest * (1 - REACH_MARGIN):
         raise DesignError(
             f"target {goal:.4g} N m/deg is outside the envelope: designs reach "
