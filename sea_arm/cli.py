@@ -1007,6 +1007,8 @@ def build_parser() -> argparse.ArgumentParser:
     chk.add_argument("--seed", type=int, default=0, help="seed of the poses (default 0)")
     chk.set_defaults(func=cmd_check)
 
+    from .campaign import FIDELITIES
+
     camp = sub.add_parser("campaign", help="Monte-Carlo safety campaign, resumable")
     camp.add_argument("scenario", choices=["handshake"], help="handshake")
     camp.add_argument("--samples", type=int, required=True, help="people to draw (>= 1)")
@@ -1022,7 +1024,7 @@ def build_parser() -> argparse.ArgumentParser:
     camp.add_argument(
         "--fidelity",
         default="exact",
-        choices=["exact", "fast"],
+        choices=list(FIDELITIES),
         help="exact: physics at 1 kHz (the reference); fast: 500 Hz, validated against exact "
         "(identical verdicts, peaks within 3 %%; README)",
     )

@@ -115,3 +115,50 @@ def tests_never_write_into_the_checkout():
     yield
     added = sorted(_checkout_files() - before)
     assert not added, f"the tests wrote into the checkout: {added[:10]}"
+
+
+def free_port() -> int:
+    import socket
+
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return probe.getsockname()[1]
+
+
+@__import__("contextlib").contextmanager
+def local_dask_cluster(workers: int, tls_flags: tuple[str, ...] = ()):
+    """A real Dask scheduler and ``workers`` one-thread workers on 127.0.0.1 (TLS-only when
+    ``tls_flags`` give --tls-ca-file/--tls-cert/--tls-key); yields the scheduler's address."""
+    import os
+    import shutil
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    dask = shutil.which("dask", path=str(Path(sys.executable).parent))
+    assert dask, "the dask CLI comes with the project's dev dependencies"
+    port = free_port()
+    protocol = "tls" if tls_flags else "tcp"
+    address = f"{protocol}://127.0.0.1:{port}"
+    quiet = {"env": {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"},
+             "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}  # fmt: skip
+    scheduler = [dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"]
+    if tls_flags:
+        scheduler += ["--protocol", "tls", *tls_flags]
+    processes = [subprocess.Popen(scheduler, **quiet)]
+    try:
+        time.sleep(2.0)
+        for _ in range(workers):
+            processes.append(subprocess.Popen(
+                [dask, "worker", address, "--nworkers", "1", "--nthreads", "1", "--host",
+                 "127.0.0.1", "--no-dashboard", *tls_flags], **quiet))  # fmt: skip
+        yield address
+    finally:
+        for process in processes[::-1]:
+            process.terminate()
+        for process in processes:
+            try:
+                process.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                process.kill()

@@ -5,9 +5,7 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -17,6 +15,7 @@ import pytest
 
 from sea_arm import campaign
 from sea_arm.campaign import read_rows, run_campaign
+from tests.conftest import local_dask_cluster
 
 SAMPLES = 16
 
@@ -135,59 +134,11 @@ def test_variations_and_bad_input(tmp_path):
         run_campaign("handshake", 1, 1, tmp_path / "c", workers=1)
 
 
-def _free_port() -> int:
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        return probe.getsockname()[1]
-
-
 def test_dask_backend_gives_the_same_rows(reference, tmp_path):
-    dask = shutil.which("dask", path=str(Path(sys.executable).parent))
-    assert dask, "the dask CLI comes with the project's dev dependencies"
-    port = _free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
-    processes = [
-        subprocess.Popen(
-            [dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
-            env=env,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
-        )
-    ]
-    try:
-        time.sleep(2.0)
-        for _ in range(2):
-            processes.append(
-                subprocess.Popen(
-                    [
-                        dask,
-                        "worker",
-                        address,
-                        "--nworkers",
-                        "1",
-                        "--nthreads",
-                        "1",
-                        "--host",
-                        "127.0.0.1",
-                        "--no-dashboard",
-                    ],
-                    env=env,
-                    stdout=subprocess.DEVNULL,
-                    stderr=subprocess.DEVNULL,
-                )
-            )
-        out, _ = reference
+    out, _ = reference
+    with local_dask_cluster(2) as address:
         summary = run_campaign(
             "handshake", SAMPLES, 11, tmp_path, backend="dask", scheduler=address
         )
-        assert summary["rows"] == SAMPLES
-        assert _rows(tmp_path) == _rows(out)
-    finally:
-        for process in processes[::-1]:
-            process.terminate()
-        for process in processes:
-            try:
-                process.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                process.kill()
+    assert summary["rows"] == SAMPLES
+    assert _rows(tmp_path) == _rows(out)

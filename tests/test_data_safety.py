@@ -17,6 +17,7 @@ import pytest
 from sea_arm import campaign
 from sea_arm.campaign import CampaignStoppedError, read_rows, run_campaign
 from sea_arm.errors import ConfigError
+from tests.conftest import local_dask_cluster
 
 N = 6
 SEED = 3
@@ -348,69 +349,16 @@ def _certificates(folder: Path) -> dict[str, str]:
 def test_a_campaign_on_a_tls_cluster(tmp_path):
     """A TLS-only scheduler and worker on 127.0.0.1 (certificates made with openssl, as in the
     README): the campaign with --tls-* gives the local backend's rows."""
-    import shutil
-    import socket
-
     tls = _certificates(tmp_path)
-    dask = shutil.which("dask", path=str(Path(sys.executable).parent))
-    with socket.socket() as probe:
-        probe.bind(("127.0.0.1", 0))
-        port = probe.getsockname()[1]
-    flags = ["--tls-ca-file", tls["ca_file"], "--tls-cert", tls["cert"], "--tls-key", tls["key"]]
-    env = {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"}
-    quiet = {"env": env, "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
-    processes = [
-        subprocess.Popen(
-            [
-                dask,
-                "scheduler",
-                "--host",
-                "127.0.0.1",
-                "--port",
-                str(port),
-                "--protocol",
-                "tls",
-                "--no-dashboard",
-                *flags,
-            ],
-            **quiet,
-        )
-    ]
-    try:
-        time.sleep(2.0)
-        processes.append(
-            subprocess.Popen(
-                [
-                    dask,
-                    "worker",
-                    f"tls://127.0.0.1:{port}",
-                    "--nworkers",
-                    "1",
-                    "--nthreads",
-                    "1",
-                    "--host",
-                    "127.0.0.1",
-                    "--no-dashboard",
-                    *flags,
-                ],
-                **quiet,
-            )
-        )
+    flags = ("--tls-ca-file", tls["ca_file"], "--tls-cert", tls["cert"], "--tls-key", tls["key"])
+    with local_dask_cluster(1, flags) as address:
         summary = run_campaign("handshake", 2, SEED, tmp_path / "tls", backend="dask",
-                               scheduler=f"tls://127.0.0.1:{port}", tls=tls)  # fmt: skip
-        assert summary["rows"] == 2 and summary["errors"] == 0
-        local = run_campaign("handshake", 2, SEED, tmp_path / "local", workers=1)
-        strip = lambda rows: {k: {f: v for f, v in r.items() if f != "wall_s"}  # noqa: E731
-                              for k, r in rows.items()}  # fmt: skip
-        assert strip(read_rows(tmp_path / "tls" / "rows.jsonl")) == strip(
-            read_rows(tmp_path / "local" / "rows.jsonl")
-        )
-        assert local["rows"] == 2
-    finally:
-        for process in processes[::-1]:
-            process.terminate()
-        for process in processes:
-            try:
-                process.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                process.kill()
+                               scheduler=address, tls=tls)  # fmt: skip
+    assert summary["rows"] == 2 and summary["errors"] == 0
+    local = run_campaign("handshake", 2, SEED, tmp_path / "local", workers=1)
+    strip = lambda rows: {k: {f: v for f, v in r.items() if f != "wall_s"}  # noqa: E731
+                          for k, r in rows.items()}  # fmt: skip
+    assert strip(read_rows(tmp_path / "tls" / "rows.jsonl")) == strip(
+        read_rows(tmp_path / "local" / "rows.jsonl")
+    )
+    assert local["rows"] == 2
