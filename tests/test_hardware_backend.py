@@ -89,9 +89,10 @@ def test_hw_check_reads_and_writes_nothing(emulator, capsys):
 
 
 def test_hw_run_bench_fixed_matches_the_simulation(emulator, tmp_path):
-    run = hw_run(emulator.port, tmp_path / "hw")
+    # the simulation first: run beside the real-time bus it would take the emulator's core
     simulated = run_scenario("bench-fixed", build_config("bench-fixed"), tmp_path / "sim",
                              replay=False, report=False)  # fmt: skip
+    run = hw_run(emulator.port, tmp_path / "hw")
     out, err = run.communicate(timeout=120)
     assert run.returncode == 0, err
     folder = tmp_path / "hw"

@@ -17,6 +17,8 @@ import contextlib
 
 from ..errors import SeaArmError
 
+GROUP_READ_RETRIES = 2  # a group read whose status packet is lost is asked again this often
+
 
 class BusError(SeaArmError):
     """The bus did not answer as expected."""
@@ -35,6 +37,7 @@ class DynamixelBus:
         self.port = sdk.PortHandler(port)
         self.handler = sdk.PacketHandler(float(protocol))
         self.is_open = False
+        self.retries = 0  # group reads asked again after a lost status packet
 
     def open(self) -> DynamixelBus:
         try:
@@ -91,7 +94,20 @@ class DynamixelBus:
         self._check(f"write ID {device_id} address {address} = {value}", result, error)
 
     def read_block(self, asks: list[tuple[int, int, int]]) -> dict[int, bytes]:
-        """One group read: ``(ID, address, length)`` each -> ``{ID: bytes}``."""
+        """One group read: ``(ID, address, length)`` each -> ``{ID: bytes}``. A status packet
+        lost once (a busy USB adapter or host) is asked for again, ``GROUP_READ_RETRIES`` times;
+        ``self.retries`` counts them."""
+        for attempt in range(GROUP_READ_RETRIES + 1):
+            try:
+                return self._read_block(asks)
+            except BusError:
+                if attempt == GROUP_READ_RETRIES:
+                    raise
+                self.retries += 1
+                self.port.clearPort()
+        raise AssertionError("unreachable")
+
+    def _read_block(self, asks: list[tuple[int, int, int]]) -> dict[int, bytes]:
         if self.protocol == 1:
             param = []
             for device_id, address, length in asks:
