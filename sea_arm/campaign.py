@@ -23,7 +23,7 @@ import signal
 import time
 import traceback
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -45,7 +45,7 @@ SCENARIOS = ("handshake",)  # campaigns draw people for these scenarios
 #   misses these: deflections 4 % off, the largest servo load 5 %.)
 FIDELITIES: dict[str, tuple[str, ...]] = {
     "exact": (),
-    "fast": ("physics.rate_hz=500",),
+    "fast": ("physics.rate_hz=500", "scenario.settle_stop_s=0.5"),
 }
 # documented variations (uniform unless a list of choices), drawn with --vary NAME
 VARIATIONS = {
@@ -71,6 +71,7 @@ ROW_METRICS = (
     "time_in_compensation_s",
     "hand_position_error_m",
     "any_nan",
+    "simulated_s",
 )
 CRITERIA = (
     "servo overload",
@@ -146,7 +147,13 @@ def sample_config(base: Config, sample: Sample) -> Config:
 
 
 class World:
-    """One worker's PyBullet world and gesture, reused between samples."""
+    """One worker's PyBullet world and gesture, reused between samples.
+
+    Every sample's run starts with the same reach and pre-contact hold (the people differ from
+    the grip on; the arm, controller and plant only with ``--vary``): that prefix is simulated
+    once per arm configuration and each sample continues from a snapshot of it
+    (:meth:`Simulation.save`), bit for bit the run it would have been from the start
+    (tests/test_fidelity.py)."""
 
     def __init__(self, scenario: str, sets: tuple[str, ...]):
         from .runner import build_config
@@ -160,18 +167,57 @@ class World:
         self.speed_fractions = handshake_trajectory(
             self.sim, self.base.scenario, self.pose
         ).speed_fractions
+        self._prefix: tuple[Config, int, object] | None = None  # (arm config, steps, snapshot)
 
     def run(self, sample: Sample) -> dict:
-        from .scenarios.social import _hand_person, handshake_trajectory, simulate
+        from .scenarios.social import (
+            _hand_person,
+            finish,
+            gesture_steps,
+            handshake_trajectory,
+            settle_stop,
+            start,
+        )
 
         config = sample_config(self.base, sample)
-        self.sim.reconfigure(config)
+        sim = self.sim
         # the gesture holds for this person's grip: rebuilt per sample (the IK pose is reused)
-        trajectory = handshake_trajectory(
-            self.sim, config.scenario, self.pose, self.speed_fractions
+        trajectory = handshake_trajectory(sim, config.scenario, self.pose, self.speed_fractions)
+        if sample.variation:  # another arm every sample: no prefix to share
+            sim.reconfigure(config)
+            recorder, done = start(sim, trajectory, _hand_person), 0
+        else:
+            recorder, done = self._continue_prefix(config, trajectory)
+        sim.config = sim.robot.config = config
+        sim.loads = [_hand_person(sim, config.scenario, trajectory)]
+        sim.run_steps(
+            gesture_steps(sim, trajectory) - done,
+            trajectory,
+            recorder,
+            settle_stop(sim, trajectory),
         )
-        result = simulate(self.sim, trajectory, _hand_person, "hand", "grip")
-        return result.metrics
+        return finish(sim, trajectory, recorder, "hand", "grip").metrics
+
+    def _continue_prefix(self, config: Config, trajectory):
+        """The world restored to the end of the shared prefix (simulated first if this arm
+        configuration has none yet); returns the log so far and its physics steps."""
+        from .scenarios.social import _hand_person, start
+
+        sim = self.sim
+        arm = replace(config, scenario=self.base.scenario)  # everything but the person
+        if self._prefix is None or self._prefix[0] != arm:
+            if self._prefix is not None:
+                sim.forget(self._prefix[2])
+                self._prefix = None
+            sim.reconfigure(config)
+            recorder = start(sim, trajectory, _hand_person)
+            period = sim.robot.control_period_steps
+            # whole controller periods that end a period before the grip
+            steps = period * (int(trajectory.marks["grip"] / sim.robot.dt_control) - 1)
+            sim.run_steps(steps, trajectory, recorder)
+            self._prefix = (arm, steps, sim.save(recorder))
+        _, steps, snapshot = self._prefix
+        return sim.restore(snapshot), steps
 
 
 _WORLDS: dict[tuple, World] = {}  # per worker process: built on its first sample, then reused

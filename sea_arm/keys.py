@@ -273,6 +273,9 @@ KEYS: dict[str, Key] = {
     "scenario.contact_s": Key("s", "contact duration", PERSON_TIME, 0.2, 20),
     "scenario.return_s": Key("s", "return duration", PERSON_TIME, 0.2, 10),
     "scenario.rest_s": Key("s", "rest after the gesture", PERSON_TIME, 0, 30),
+    "scenario.settle_stop_s": Key(
+        "s", "end the rest once the arm has been settled this long (0: never)", SCENE, 0, 30
+    ),  # fmt: skip
     "scenario.shake_frequency_hz": Key("Hz", "shake frequency", HUMAN, 0.5, 8),
     "scenario.shake_amplitude_m": Key("m", "shake amplitude", HUMAN, 0, 0.1),
     "scenario.shake_duration_s": Key("s", "shake duration", PERSON_TIME, 0, 20),

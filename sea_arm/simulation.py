@@ -7,6 +7,7 @@ this class. It creates a private ``DIRECT`` client (nothing global), loads the r
 
 from __future__ import annotations
 
+import copy
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Iterable
@@ -198,6 +199,17 @@ class Recorder:
         return {k: v[rows] for k, v in full.items()}
 
 
+@dataclass(frozen=True)
+class WorldSnapshot:
+    """A world's whole state at one instant (:meth:`Simulation.save`): PyBullet's bodies, and a
+    deep copy of the robot's controllers, servos, filters, sensor noise generator and peaks, of
+    the loads and of the log."""
+
+    pybullet_state: int
+    state: dict
+    shared: dict  # id -> object: what the copies share with the world (Simulation._shared)
+
+
 class Simulation:
     """One robot in a private PyBullet client. Use as a context manager, or call :meth:`close`."""
 
@@ -230,6 +242,7 @@ class Simulation:
         )
         self.loads: list[ExternalLoad] = []
         self.time_s = 0.0
+        self._references: tuple[dict, dict] = ({}, {})  # the last controller period's
         self._loaded_state = pb.saveState(physicsClientId=cid)
 
     def reconfigure(self, config: Config) -> None:
@@ -254,6 +267,7 @@ class Simulation:
         )
         self.loads = []
         self.time_s = 0.0
+        self._references = ({}, {})
 
     def _apply_plant(self, config: Config) -> None:
         """Link masses and inertias x ``plant.mass_scale``, and the payload, in PyBullet only:
@@ -299,6 +313,44 @@ class Simulation:
     def reset(self, arm_angles: dict[str, float]) -> None:
         self.robot.reset(arm_angles)
         self.time_s = 0.0
+        self._references = ({}, {})
+
+    def _shared(self) -> dict[int, object]:
+        """What a snapshot shares rather than copies: the models, the configuration and the
+        PyBullet handles (none of them changes while the world steps)."""
+        robot = self.robot
+        shared = (robot.model, robot.config, robot.joint_map, robot.armature, self.model,
+                  self.config, robot.estimator.model)  # fmt: skip
+        return {id(obj): obj for obj in shared}
+
+    def save(self, recorder: Recorder | None = None) -> WorldSnapshot:
+        """This instant's state, to :meth:`restore` any number of times: a campaign runs the
+        part of a gesture every sample shares once (at the same physics step count, so that a
+        restored world continues exactly as an unbroken run)."""
+        state = {"robot": self.robot.__dict__, "loads": self.loads, "time_s": self.time_s,
+                 "references": self._references, "recorder": recorder}  # fmt: skip
+        shared = self._shared()
+        return WorldSnapshot(
+            pb.saveState(physicsClientId=self.client_id),
+            copy.deepcopy(state, dict(shared)),
+            shared,
+        )
+
+    def forget(self, snapshot: WorldSnapshot) -> None:
+        """Free PyBullet's copy of a snapshot that will not be restored again."""
+        pb.removeState(snapshot.pybullet_state, physicsClientId=self.client_id)
+
+    def restore(self, snapshot: WorldSnapshot) -> Recorder | None:
+        """Put the world back as it was at :meth:`save` (the robot built then, its loads and
+        time); returns a copy of the log saved with it."""
+        pb.restoreState(snapshot.pybullet_state, physicsClientId=self.client_id)
+        state = copy.deepcopy(snapshot.state, dict(snapshot.shared))
+        self.robot.__dict__.clear()
+        self.robot.__dict__.update(state["robot"])
+        self.loads = state["loads"]
+        self.time_s = state["time_s"]
+        self._references = state["references"]
+        return state["recorder"]
 
     def step(
         self,
@@ -329,12 +381,23 @@ class Simulation:
 
         The reference is evaluated once per controller period; ``recorder`` logs then too.
         """
-        steps = round(duration_s / self.robot.dt_physics)
-        refs: dict[str, float] = {}
-        vels: dict[str, float] = {}
+        self.run_steps(round(duration_s / self.robot.dt_physics), reference, recorder, on_tick)
+
+    def run_steps(
+        self,
+        steps: int,
+        reference: Callable[[float], tuple[dict[str, float], dict[str, float]]] | None = None,
+        recorder: Recorder | None = None,
+        on_tick: Callable[[Simulation], bool | None] | None = None,
+    ) -> int:
+        """:meth:`run` for ``steps`` physics steps; stops early after a controller period in
+        which ``on_tick`` returned True. Returns the steps taken."""
+        # mid-period: the references of the period's start
+        refs, vels = self._references if reference is not None else ({}, {})
         period = self.robot.control_period_steps
-        for _ in range(steps):
+        for k in range(steps):
             if reference is not None and self.robot.step_count % period == 0:
-                refs, vels = reference(self.time_s)
-            if self.step(refs, vels, recorder) and on_tick is not None:
-                on_tick(self)
+                refs, vels = self._references = reference(self.time_s)
+            if self.step(refs, vels, recorder) and on_tick is not None and on_tick(self):
+                return k + 1
+        return steps

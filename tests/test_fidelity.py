@@ -1,11 +1,12 @@
 """The fast campaign fidelity against the exact model: 200 seeded people (the safety population,
-hand tugs 0-6 N included), the same verdicts and the same safety peaks within tolerance."""
+hand tugs 0-6 N included), the same verdicts and the same safety peaks within tolerance; and the
+shared prefix every campaign sample continues from, against a run from the start."""
 
 from __future__ import annotations
 
 import pytest
 
-from sea_arm.campaign import read_rows, run_campaign
+from sea_arm.campaign import FIDELITIES, World, draw_samples, read_rows, run_campaign, sample_config
 from sea_arm.population import peak_servo_load
 from sea_arm.presets import servo_max_torque_nm
 from sea_arm.runner import build_config
@@ -30,6 +31,45 @@ def both(tmp_path_factory):
 
 def test_fast_runs_at_its_own_physics_rate():
     assert build_config("handshake", sets=["physics.rate_hz=500"]).physics.rate_hz == 500.0
+
+
+def test_fast_runs_end_once_settled(both):
+    """The settle stop shortens the runs (or the fast fidelity would be 500 Hz alone), never
+    before the recovery, and the exact runs go to the end of the gesture."""
+    exact, fast = both
+    shortened = 0
+    for k, e in exact.items():
+        f = fast[k]["metrics"]
+        assert e["metrics"]["simulated_s"] > f["simulated_s"] - 1e-9
+        if f["simulated_s"] < e["metrics"]["simulated_s"] - 0.5:
+            shortened += 1
+            # the recovery (when there is one) is over before the run ends
+            if f["recovery_time_s"] is not None:
+                assert f["recovery_time_s"] < f["simulated_s"]
+    assert shortened >= 0.9 * len(exact)
+
+
+def test_the_shared_prefix_continues_bit_for_bit():
+    """A campaign sample continued from the snapshot of the shared reach is the run from the
+    start, to the last bit (exact fidelity: 1 kHz, whole runs)."""
+    from sea_arm.scenarios.social import _hand_person, handshake_trajectory, simulate
+
+    world = World("handshake", FIDELITIES["exact"])
+    people = draw_samples(3, 11)
+    continued = [world.run(p) for p in people]  # the first builds the prefix, two reuse it
+    assert world._prefix is not None
+    for person, metrics in zip(people, continued, strict=True):
+        config = sample_config(world.base, person)
+        world.sim.reconfigure(config)
+        trajectory = handshake_trajectory(
+            world.sim, config.scenario, world.pose, world.speed_fractions
+        )
+        whole = simulate(world.sim, trajectory, _hand_person, "hand", "grip").metrics
+        for key in ("peak_servo_torque_nm", "peak_spring_deflection_deg", "switch_count",
+                    "time_in_compensation_s", "tracking_rms_deg", "recovery_time_s",
+                    "peak_contact_force_n", "max_hand_deviation_m", "simulated_s"):  # fmt: skip
+            assert metrics[key] == whole[key], key
+    assert continued[1]["peak_contact_force_n"] != continued[2]["peak_contact_force_n"]
 
 
 def test_same_verdicts(both):

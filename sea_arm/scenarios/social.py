@@ -31,7 +31,7 @@ from ..config import Config, _check
 from ..gestures import GestureTrajectory, check_speeds, shared_arm_ik
 from ..human import ZERO, BumpBody, HandCoupling, hand_tug, pull_profile, shake_motion
 from ..pfl import PflSpec, pfl_metrics
-from ..safety import ISO_BODY_MODEL, safety_metrics
+from ..safety import ISO_BODY_MODEL, RECOVERY_BAND_M, RELEASE_SETTLE_S, safety_metrics
 from ..simulation import Recorder, Simulation
 from . import Scenario, ScenarioResult, register
 
@@ -92,6 +92,9 @@ class HandshakeParams(PersonParams):
     contact_s: float = 1.96
     return_s: float = 0.75
     rest_s: float = 2.0  # after the return; recovery is measured here [s]
+    # > 0: the run ends once the arm has been settled this long in the rest (SettleStop); the
+    # campaigns' fast fidelity uses it [s]
+    settle_stop_s: float = 0.0
     shake_frequency_hz: float = 4.0
     shake_amplitude_m: float = 0.02
     shake_duration_s: float = 1.3
@@ -111,7 +114,8 @@ class HandshakeParams(PersonParams):
         _check(self.tug_kind in TUG_KINDS, "tug_kind", self.tug_kind, "force or hand")
         for name in ("reach_s", "contact_s", "return_s", "tug_rise_s", "tug_release_s"):
             _check(getattr(self, name) > 0, name, getattr(self, name), "must be > 0")
-        for name in ("pre_contact_s", "rest_s", "shake_delay_s", "tug_start_s", "tug_hold_s"):
+        for name in ("pre_contact_s", "rest_s", "shake_delay_s", "tug_start_s", "tug_hold_s",
+                     "settle_stop_s"):  # fmt: skip
             _check(getattr(self, name) >= 0, name, getattr(self, name), "must be >= 0")
         _in("shake_frequency_hz", self.shake_frequency_hz, SHAKE_FREQUENCY_RANGE, "Hz")
         _in("shake_amplitude_m", self.shake_amplitude_m, SHAKE_AMPLITUDE_RANGE, "m")
@@ -262,19 +266,96 @@ def simulate(sim: Simulation, trajectory, person, region, grip_key=None, progres
     """Run ``trajectory`` with ``person`` in ``sim`` (reset first: a world can be reused) and
     return the result with :mod:`sea_arm.safety`'s metrics, and with ``pfl`` (a
     :class:`~sea_arm.pfl.PflSpec`) the power-and-force-limiting table and figure."""
-    config = sim.config
-    p = config.scenario
-    sim.loads.clear()
-    sim.reset(trajectory(0.0)[0])
-    load = person(sim, p, trajectory)
-    if load is not None:
-        sim.loads.append(load)
-    recorder = Recorder()
+    recorder = start(sim, trajectory, person)
+    total = gesture_steps(sim, trajectory)
+    stop = settle_stop(sim, trajectory)
     chunks = 20
     for k in range(chunks):
-        sim.run(trajectory.duration_s / chunks, trajectory, recorder)
+        steps = total * (k + 1) // chunks - total * k // chunks
+        if sim.run_steps(steps, trajectory, recorder, stop) < steps:
+            break
         if progress is not None:
             progress((k + 1) / chunks)
+    if progress is not None:
+        progress(1.0)
+    return finish(sim, trajectory, recorder, region, grip_key, pfl)
+
+
+# SettleStop: what "settled" means (each for scenario.settle_stop_s on end)
+SETTLE_TAU_FRACTION = 0.5  # every SEA's interaction estimate within this x its threshold
+SETTLE_OFFSET_RAD = math.radians(0.1)  # every controller's modified reference this close
+
+
+class SettleStop:
+    """``on_tick`` for :meth:`Simulation.run_steps` that ends a run once nothing more can happen
+    in it: the gesture in its final hold, the person gone (their release plus the tracking
+    settle margin), and for ``hold_s`` on end no controller compensating or guarding, every
+    modified reference within :data:`SETTLE_OFFSET_RAD` of the reference, every SEA's
+    interaction estimate within :data:`SETTLE_TAU_FRACTION` of its threshold and the palm
+    within the recovery band of the nominal gesture. With the reference still and nobody
+    touching, the arm only rings down on its springs from there (no input feeds it): no later
+    peak, switch or exit from the band. The metrics of the shortened run are then those of the
+    whole run: validated against whole runs in tests/test_fidelity.py."""
+
+    def __init__(self, sim: Simulation, trajectory, hold_s: float):
+        last = trajectory.segments[-1]
+        ends = [getattr(load, "end_s", math.inf) for load in sim.loads]
+        self.from_s = max([last.start_s, *(e + RELEASE_SETTLE_S for e in ends)])
+        self.hold_periods = max(1, round(hold_s / sim.robot.dt_control))
+        self.quiet = 0
+
+    def __call__(self, sim: Simulation) -> bool:
+        robot = sim.robot
+        if sim.time_s < self.from_s or not self._settled(sim, robot):
+            self.quiet = 0
+            return False
+        self.quiet += 1
+        return self.quiet >= self.hold_periods
+
+    def _settled(self, sim: Simulation, robot) -> bool:
+        for state in robot.controller_states.values():
+            if state.compensating or state.guarding or abs(state.offset_rad) > SETTLE_OFFSET_RAD:
+                return False
+        for name, tau in robot.last_tau_interaction.items():
+            if abs(tau) > SETTLE_TAU_FRACTION * robot.controller_params[name].tau0_nm:
+                return False
+        model = robot.model
+        actual = model.q_from_dict(robot.joint_positions())
+        references = sim._references[0]
+        nominal = np.zeros(model.model.nq)
+        for sea in model.seas:
+            nominal[model.v_index[sea.motor]] = references.get(sea.name, 0.0)
+        for name in model.rigid:
+            nominal[model.v_index[name]] = references.get(name, 0.0)
+        gap = model.frame_position(actual, "palm") - model.frame_position(nominal, "palm")
+        return float(np.linalg.norm(gap)) <= RECOVERY_BAND_M
+
+
+def settle_stop(sim: Simulation, trajectory) -> SettleStop | None:
+    """The run's :class:`SettleStop` (``scenario.settle_stop_s``), or None."""
+    hold = getattr(sim.config.scenario, "settle_stop_s", 0.0)
+    return SettleStop(sim, trajectory, hold) if hold > 0 else None
+
+
+def gesture_steps(sim: Simulation, trajectory) -> int:
+    """Physics steps of a whole run of ``trajectory``."""
+    return round(trajectory.duration_s / sim.dt)
+
+
+def start(sim: Simulation, trajectory, person) -> Recorder:
+    """Reset ``sim`` to the gesture's first pose with ``person`` as its load; a fresh log."""
+    sim.loads.clear()
+    sim.reset(trajectory(0.0)[0])
+    load = person(sim, sim.config.scenario, trajectory)
+    if load is not None:
+        sim.loads.append(load)
+    return Recorder()
+
+
+def finish(sim: Simulation, trajectory, recorder, region, grip_key=None, pfl=None):
+    """The :class:`ScenarioResult` of a run that has been stepped (:func:`simulate`)."""
+    config = sim.config
+    p = config.scenario
     log = recorder.controller_arrays()
     full_log = recorder.arrays()
     grip = trajectory.marks.get(grip_key) if grip_key else None
@@ -282,6 +363,7 @@ def simulate(sim: Simulation, trajectory, person, region, grip_key=None, progres
     metrics = safety_metrics(log, sim.robot, region, grip, target, loads=sim.loads)
     metrics["gesture_marks_s"] = trajectory.marks
     metrics["gesture_duration_s"] = trajectory.duration_s
+    metrics["simulated_s"] = sim.time_s  # less than the gesture after a SettleStop
     metrics["peak_speed_fraction"] = trajectory.speed_fractions
     robot = sim.robot
     figures = {"safety": lambda: _figure(log, robot, metrics, config)}
