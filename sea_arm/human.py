@@ -38,22 +38,23 @@ def ramp_weight(time_s: float, start_s: float, end_s: float, grasp_s: float, rel
 
 def point_state(sim: Simulation, link: str, offset_m: Vector) -> tuple[Vector, Vector]:
     """World position [m] and velocity [m/s] of a point fixed in ``link``'s URDF frame."""
-    cid, body = sim.client_id, sim.body_id
-    index = sim.robot.joint_map.link_index[link]
     state = pb.getLinkState(
-        body, index, computeLinkVelocity=True, computeForwardKinematics=True, physicsClientId=cid
+        sim.body_id,
+        sim.robot.joint_map.link_index[link],
+        computeLinkVelocity=True,
+        computeForwardKinematics=True,
+        physicsClientId=sim.client_id,
     )
-    rot = pb.getMatrixFromQuaternion(state[5])
     frame = state[4]
-    point = tuple(frame[r] + sum(rot[3 * r + c] * offset_m[c] for c in range(3)) for r in range(3))
-    com, v_com, omega = state[0], state[6], state[7]
-    lever = tuple(p - c for p, c in zip(point, com, strict=True))
-    cross = (
-        omega[1] * lever[2] - omega[2] * lever[1],
-        omega[2] * lever[0] - omega[0] * lever[2],
-        omega[0] * lever[1] - omega[1] * lever[0],
-    )
-    return point, tuple(v + w for v, w in zip(v_com, cross, strict=True))
+    if offset_m[0] == 0.0 and offset_m[1] == 0.0 and offset_m[2] == 0.0:
+        point = frame  # the frame's origin (every handshake grips there)
+    else:
+        rot = pb.getMatrixFromQuaternion(state[5])
+        point = tuple(frame[r] + sum(rot[3 * r + c] * offset_m[c] for c in range(3))
+                      for r in range(3))  # fmt: skip
+    (cx, cy, cz), (vx, vy, vz), (wx, wy, wz) = state[0], state[6], state[7]
+    lx, ly, lz = point[0] - cx, point[1] - cy, point[2] - cz  # v = v_com + omega x lever
+    return point, (vx + (wy * lz - wz * ly), vy + (wz * lx - wx * lz), vz + (wx * ly - wy * lx))
 
 
 @dataclass
@@ -95,16 +96,16 @@ class HandCoupling(ExternalLoad):
             return ZERO
         if self.grasp_point is None:
             self.grasp_point = point
-        offset, rate = self.motion_m(time_s)
+        (ox, oy, oz), (rx, ry, rz) = self.motion_m(time_s)
+        gx, gy, gz = self.grasp_point
         self.last_point = point
-        self.last_hand = tuple(g + o for g, o in zip(self.grasp_point, offset, strict=True))
-        tug = self.tug_n(time_s)
+        self.last_hand = (gx + ox, gy + oy, gz + oz)
+        fx, fy, fz = self.tug_n(time_s)
         k, d = self.stiffness_n_per_m, self.damping_n_s_per_m
-        return tuple(
-            weight * (k * (g + o - p) + d * (r - v) + f)
-            for g, o, p, r, v, f in zip(
-                self.grasp_point, offset, point, rate, velocity, tug, strict=True
-            )
+        return (
+            weight * (k * (gx + ox - point[0]) + d * (rx - velocity[0]) + fx),
+            weight * (k * (gy + oy - point[1]) + d * (ry - velocity[1]) + fy),
+            weight * (k * (gz + oz - point[2]) + d * (rz - velocity[2]) + fz),
         )
 
     def apply(self, sim: Simulation, time_s: float) -> None:
@@ -129,11 +130,12 @@ class HandCoupling(ExternalLoad):
         _record_vectors(recorder, self.last_force, self.last_point, self.last_hand)
 
 
+VECTOR_KEYS = tuple(f"human.{name}_{axis}" for name in ("force", "point", "body") for axis in "xyz")
+
+
 def _record_vectors(recorder, force: Vector, point: Vector, body: Vector) -> None:
     """Force on the robot [N], its point of application and the person's hand or body [m]."""
-    for name, vector in (("force", force), ("point", point), ("body", body)):
-        for axis, value in zip("xyz", vector, strict=True):
-            recorder.add(f"human.{name}_{axis}", value)
+    recorder.add_all(VECTOR_KEYS, (*force, *point, *body))
 
 
 def shake_motion(start_s: float, duration_s: float, frequency_hz: float, amplitude_m: float):
@@ -162,13 +164,14 @@ def shake_motion(start_s: float, duration_s: float, frequency_hz: float, amplitu
 
 def pull_profile(start_s: float, rise_s: float, hold_s: float, release_s: float, force: Vector):
     """A trapezoidal pull [N]: rise, hold, release."""
+    fx, fy, fz = force
 
     def tug(time_s: float) -> Vector:
         t = time_s - start_s
         if t <= 0.0 or t >= rise_s + hold_s + release_s:
             return ZERO
         scale = min(1.0, t / rise_s, (rise_s + hold_s + release_s - t) / release_s)
-        return tuple(scale * f for f in force)
+        return (scale * fx, scale * fy, scale * fz)
 
     return tug
 
@@ -182,14 +185,16 @@ def hand_tug(motion, tug_n, stiffness_n_per_m: float):
     does not give, and less on one that yields."""
     h = HAND_TUG_RATE_STEP_S
 
+    k = stiffness_n_per_m
+
     def moving(time_s: float) -> tuple[Vector, Vector]:
-        offset, rate = motion(time_s)
-        pull = tug_n(time_s)
-        ahead, behind = tug_n(time_s + h), tug_n(time_s - h)
-        k = stiffness_n_per_m
+        (ox, oy, oz), (rx, ry, rz) = motion(time_s)
+        px, py, pz = tug_n(time_s)
+        (ax, ay, az), (bx, by, bz) = tug_n(time_s + h), tug_n(time_s - h)
+        s = 2.0 * h * k
         return (
-            tuple(o + f / k for o, f in zip(offset, pull, strict=True)),
-            tuple(r + (a - b) / (2.0 * h * k) for r, a, b in zip(rate, ahead, behind, strict=True)),
+            (ox + px / k, oy + py / k, oz + pz / k),
+            (rx + (ax - bx) / s, ry + (ay - by) / s, rz + (az - bz) / s),
         )
 
     return moving

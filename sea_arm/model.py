@@ -153,8 +153,10 @@ class RobotModel:
 
     def frame_position(self, q: np.ndarray, frame: str) -> np.ndarray:
         """World position of ``frame``'s origin [m]."""
-        pin.framesForwardKinematics(self.model, self.data, q)
-        return self.data.oMf[self.model.getFrameId(frame)].translation.copy()
+        pin.forwardKinematics(self.model, self.data, q)  # the joints, then this frame only
+        return pin.updateFramePlacement(
+            self.model, self.data, self.model.getFrameId(frame)
+        ).translation.copy()
 
     def total_mass(self) -> float:
         return float(sum(inertia.mass for inertia in self.model.inertias))

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from array import array
 from typing import NamedTuple
 
 import numpy as np
@@ -30,7 +31,7 @@ from .errors import ConfigError, ModelError, SeaArmError
 from .estimator import InteractionEstimator
 from .model import PyBulletJointMap, RobotModel
 from .presets import DYNAMIXEL
-from .sensors import SERVO_RESOLUTION_RAD, AngleSensor
+from .sensors import SERVO_RESOLUTION_RAD, AngleSensor, quantise
 from .servo import DynamixelServo
 from .spring import SpringModel, TabulatedSpringModel
 
@@ -43,6 +44,7 @@ EQUILIBRIUM_ITERATIONS = 30  # fixed-point iterations for the springs' gravity d
 # Per controller period, warm-started from the last period: each iteration shrinks the error by
 # about max |dg/dtheta_s| / Ks (< 0.15 on the arm), and the reference moves little in 10 ms.
 FEEDFORWARD_ITERATIONS = 1
+PEAK_FOLD_STEPS = 1024  # steps logged between two reductions of the per-step peaks
 # load-aware recovery (attach): the offset's acceleration I a stays under this share of tau0, so
 # that with the spring mode's overshoot (up to 2 I a) the return from a yield reads under tau0/2
 RECOVERY_INERTIAL_SHARE = 0.25
@@ -236,6 +238,8 @@ class SeaRobot:
         self._torque_fns = torque_fns  # (position, velocity) -> torque, in _torque_indices order
         # per-step peak tracking (safety peaks never come from a sampled log)
         self._spring_names = [s.name for s in model.seas if s.spring in slot]
+        self._spring_ks = [k for k, _ in self._spring_slots]
+        self._fold_at = PEAK_FOLD_STEPS * len(torque_joints)
         self._servo_caps = [
             (k, SATURATION_FRACTION * servo.max_torque_nm) for k, servo in self._servo_slots
         ]
@@ -253,6 +257,9 @@ class SeaRobot:
         ]
         self._read_fns = [self._reader(kind, servo_of.get(n)) for kind, n in
                           zip(self._readers, model.dof_names, strict=True)]  # fmt: skip
+        # the same readings in one noise draw: each dof's sensor (None: the true angle)
+        self._read_sensors = [self._sensor(kind, servo_of.get(n)) for kind, n in
+                              zip(self._readers, model.dof_names, strict=True)]  # fmt: skip
         self._unmanaged_v = [model.v_index[n] for n in self.unmanaged]
         self._last_values = [0.0] * len(model.dof_names)
         self._sea_v = [
@@ -289,6 +296,39 @@ class SeaRobot:
             return sensors[servo.resolution_rad].read
         return self.servo_sensor.read
 
+    def _sensor(self, kind: str, servo: DynamixelServo | None) -> AngleSensor | None:
+        """The sensor reading one dof (None: the true angle, a joint of the user's)."""
+        if kind == "true":
+            return None
+        if kind == "spring":
+            return self.spring_sensor
+        if servo is not None and self.servo_sensor.resolution_rad is not None:
+            return self._servo_sensors[servo.resolution_rad]
+        return self.servo_sensor
+
+    def _read_all(self, states) -> list[float]:
+        """Every dof's reading from its joint state: :meth:`AngleSensor.read` of each sensor in
+        dof order, with the noise of all of them drawn in one call (the same numbers, in the
+        same order, as one draw per reading)."""
+        noisy = [k for k, sensor in enumerate(self._read_sensors)
+                 if sensor is not None and sensor.noise_std_rad > 0.0]  # fmt: skip
+        if not noisy:
+            return [read(st[0]) for read, st in zip(self._read_fns, states, strict=False)]
+        rngs = {id(self._read_sensors[k].rng) for k in noisy}
+        if len(rngs) > 1:  # sensors with generators of their own: one draw each
+            return [read(st[0]) for read, st in zip(self._read_fns, states, strict=False)]
+        stds = [self._read_sensors[k].noise_std_rad for k in noisy]
+        draws = self._read_sensors[noisy[0]].rng.normal(0.0, stds).tolist()
+        angles = [st[0] for st in states]
+        for k, draw in zip(noisy, draws, strict=True):
+            angles[k] += draw
+        values = []
+        for sensor, angle in zip(self._read_sensors, angles, strict=False):
+            if sensor is not None and sensor.resolution_rad is not None:
+                angle = quantise(angle, sensor.resolution_rad)
+            values.append(angle)
+        return values
+
     def sensors(self) -> list[AngleSensor]:
         """Every angle sensor: the servo encoders (one per resolution) and the spring encoder."""
         return [*self._servo_sensors.values(), self.spring_sensor]
@@ -302,16 +342,50 @@ class SeaRobot:
     def reset_peaks(self) -> None:
         """Start the per-step peak tracking afresh (done by :meth:`reset`)."""
         n = len(self._forces)
-        self._force_max, self._force_min = [0.0] * n, [0.0] * n
-        self._spring_max = [0.0] * len(self._spring_slots)
-        self._spring_min = [0.0] * len(self._spring_slots)
-        self._saturated_steps = [0] * len(self._servo_caps)
+        self._force_max, self._force_min = np.zeros(n), np.zeros(n)
+        self._spring_max = np.zeros(len(self._spring_slots))
+        self._spring_min = np.zeros(len(self._spring_slots))
+        self._saturated_steps = [0] * len(self._servo_caps)  # the run at the cap so far
         self._saturated_longest = [0] * len(self._servo_caps)
+        # every step's torques and joint states since the last fold (appending is all a step
+        # pays; _fold_peaks reduces them in numpy, every PEAK_FOLD_STEPS and when asked)
+        self._force_log = array("d")  # every step's torques, one after the other
+        self._deflection_log = array("d")  # and spring deflections
+
+    def _fold_peaks(self) -> None:
+        """Fold the logged steps into the running peaks and saturation runs."""
+        if not self._force_log:
+            return
+        forces = np.frombuffer(self._force_log).reshape(-1, len(self._forces))
+        np.maximum(self._force_max, forces.max(axis=0), out=self._force_max)
+        np.minimum(self._force_min, forces.min(axis=0), out=self._force_min)
+        if self._spring_slots:
+            deflections = np.frombuffer(self._deflection_log).reshape(-1, len(self._spring_slots))
+            np.maximum(self._spring_max, deflections.max(axis=0), out=self._spring_max)
+            np.minimum(self._spring_min, deflections.min(axis=0), out=self._spring_min)
+        for i, (k, cap) in enumerate(self._servo_caps):
+            capped = np.abs(forces[:, k]) >= cap  # at the Torque Limit cap, either way
+            run, longest = self._saturated_steps[i], self._saturated_longest[i]
+            if capped.all():
+                run += len(capped)
+                longest = max(longest, run)
+            elif capped.any():
+                # runs of True: starts and ends of the padded series
+                edges = np.flatnonzero(np.diff(np.concatenate(([0], capped.view(np.int8), [0]))))
+                lengths = edges[1::2] - edges[::2]
+                first = lengths[0] + run if capped[0] else run
+                longest = max(longest, first, int(lengths.max()))
+                run = int(lengths[-1]) if capped[-1] else 0
+            else:
+                run = 0
+            self._saturated_steps[i], self._saturated_longest[i] = run, longest
+        self._force_log, self._deflection_log = array("d"), array("d")
 
     def step_peaks(self) -> dict[str, dict[str, float]]:
         """Peaks over every physics step since the last reset, by joint: the spring torque on
         the output including damping and the hard stop [N m], the spring deflection [deg], the
         servo output torque [N m] and the longest time at the Torque Limit cap [s]."""
+        self._fold_peaks()
         out: dict[str, dict[str, float]] = {
             "peak_spring_torque_nm": {},
             "peak_spring_deflection_deg": {},
@@ -320,13 +394,13 @@ class SeaRobot:
         }
         for i, (k, _) in enumerate(self._spring_slots):
             name = self._spring_names[i]
-            out["peak_spring_torque_nm"][name] = max(self._force_max[k], -self._force_min[k])
+            out["peak_spring_torque_nm"][name] = float(max(self._force_max[k], -self._force_min[k]))
             out["peak_spring_deflection_deg"][name] = math.degrees(
                 max(self._spring_max[i], -self._spring_min[i])
             )
         for i, (k, _) in enumerate(self._servo_caps):
             name = self.driven[i]
-            out["peak_servo_torque_nm"][name] = max(self._force_max[k], -self._force_min[k])
+            out["peak_servo_torque_nm"][name] = float(max(self._force_max[k], -self._force_min[k]))
             out["longest_saturation_s"][name] = self._saturated_longest[i] * self.dt_physics
         return out
 
@@ -609,7 +683,7 @@ class SeaRobot:
         states = pb.getJointStates(self.body_id, self._all_indices, physicsClientId=self.client_id)
         self._fresh_states = states if self._states_shared else None
         # dof_names is Pinocchio's order, so the readings are the configuration vector itself
-        values = [read(st[0]) for read, st in zip(self._read_fns, states, strict=False)]
+        values = self._read_all(states)
         self._last_values = values
         tau = self.estimator.estimate(np.array(values))
         readings = {}
@@ -675,19 +749,10 @@ class SeaRobot:
         self._forces = forces = [
             torque(st[0], st[1]) for torque, st in zip(self._torque_fns, states, strict=False)
         ]
-        self._force_max = list(map(max, self._force_max, forces))
-        self._force_min = list(map(min, self._force_min, forces))
-        deflections = [states[k][0] for k, _ in self._spring_slots]
-        self._spring_max = list(map(max, self._spring_max, deflections))
-        self._spring_min = list(map(min, self._spring_min, deflections))
-        runs, longest = self._saturated_steps, self._saturated_longest
-        for i, (k, cap) in enumerate(self._servo_caps):
-            if forces[k] >= cap or forces[k] <= -cap:
-                runs[i] += 1
-                if runs[i] > longest[i]:
-                    longest[i] = runs[i]
-            else:
-                runs[i] = 0
+        self._force_log.extend(forces)  # the peaks (step_peaks) are reduced from these
+        self._deflection_log.extend([states[k][0] for k in self._spring_ks])
+        if len(self._force_log) >= self._fold_at:
+            self._fold_peaks()
         pb.setJointMotorControlArray(
             self.body_id,
             self._torque_indices,

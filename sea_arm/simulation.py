@@ -110,7 +110,8 @@ class Recorder:
     def __init__(self):
         self._keys: list[str] | None = None  # the columns, known after the first row
         self._load_keys: list[str] = []
-        self._rows: list[list[float]] = []
+        self._values: list[float] = []  # every row's values, one row after the other
+        self._count = 0  # rows
         self._row: list[float] = []
         self._plan = None  # per servo joint: what a row reads, built on the first row
         self._table = None  # (rows, columns) of the last arrays()
@@ -121,21 +122,32 @@ class Recorder:
         if self._keys is None:
             self._load_keys.append(key)
 
+    def add_all(self, keys: tuple[str, ...], values) -> None:
+        """:meth:`add` of each key and value in turn."""
+        self._row += values
+        if self._keys is None:
+            self._load_keys += keys
+
     def _plan_for(self, robot) -> list[tuple]:
+        """Per servo joint: its name, the dof indices of its motor and spring (None: rigid),
+        its plant spring and its torque slot (None: held, no servo torque)."""
         plan = []
-        seas = {s.name: s for s in robot.model.seas}
+        model = robot.model
+        seas = {s.name: s for s in model.seas}
+        slots = {robot.driven[i]: k for i, (k, _) in enumerate(robot._servo_slots)}
         for name in robot.servo_names:
             sea = seas.get(name) if name in robot.springs else None
-            plan.append((name, robot.model.servo_joints[name], sea.spring if sea else None,
-                         robot.plant_springs.get(name)))  # fmt: skip
+            plan.append((name, model.v_index[model.servo_joints[name]],
+                         model.v_index[sea.spring] if sea else None,
+                         robot.plant_springs.get(name), slots.get(name)))  # fmt: skip
         return plan
 
     def _robot_keys(self, plan) -> list[str]:
         keys = ["time_s", "controller_tick"]
-        for name, _, spring_joint, _ in plan:
+        for name, _, spring_v, _, _ in plan:
             keys += [f"{name}.{k}" for k in ("arm_rad", "motor_rad", "reference_rad",
                      "reference_modified_rad", "goal_rad", "mode", "servo_torque_nm")]  # fmt: skip
-            if spring_joint is not None:
+            if spring_v is not None:
                 keys += [f"{name}.spring_rad", f"{name}.spring_torque_nm",
                          f"{name}.tau_interaction_nm"]  # fmt: skip
         return keys
@@ -146,25 +158,29 @@ class Recorder:
         robot = sim.robot
         if self._plan is None:
             self._plan = self._plan_for(robot)
-        positions = robot.joint_positions()
-        arm = robot.arm_angles(positions)
-        torques = robot.servo_torques()
+        states = pb.getJointStates(robot.body_id, robot._all_indices,
+                                   physicsClientId=robot.client_id)  # fmt: skip
+        positions = [st[0] for st in states]  # true angles, in dof order
+        forces = robot._forces
         commands, readings, hold = robot.last_commands, robot.last_readings, robot.hold_angles
         nan = math.nan
         row = [sim.time_s, 1.0 if tick else 0.0]
-        for name, motor, spring_joint, plant_spring in self._plan:
+        for name, motor, spring, plant_spring, slot in self._plan:
             command = commands.get(name)
             reference = references.get(name)
             if reference is None:
                 reference = hold.get(name, 0.0)
+            # the arm angle: motor + spring on an SEA (eq. 2)
+            arm = positions[motor] if spring is None else positions[motor] + positions[spring]
+            torque = nan if slot is None else forces[slot]
             if command is None:
-                row += (arm[name], positions[motor], reference, nan, nan, 0.0, torques[name])
+                row += (arm, positions[motor], reference, nan, nan, 0.0, torque)
             else:
-                row += (arm[name], positions[motor], reference, command.reference_modified_rad,
+                row += (arm, positions[motor], reference, command.reference_modified_rad,
                         command.goal_rad, 1.0 if command.compensating else 0.0,
-                        torques[name])  # fmt: skip
-            if spring_joint is not None:
-                deflection = positions[spring_joint]
+                        torque)  # fmt: skip
+            if spring is not None:
+                deflection = positions[spring]
                 # the plant's elastic torque (the estimator's belief is tau_interaction_nm)
                 row += (deflection, -plant_spring.torque(deflection, 0.0),
                         readings[name].tau_interaction_nm)  # fmt: skip
@@ -177,16 +193,17 @@ class Recorder:
             self._keys = self._robot_keys(self._plan) + self._load_keys
         if len(row) != len(self._keys):
             raise RuntimeError(f"log row of {len(row)} values for {len(self._keys)} columns")
-        self._rows.append(row)
+        self._values += row
+        self._count += 1
 
     def arrays(self) -> dict[str, np.ndarray]:
         """Every row, at ``log.rate_hz``."""
         if self._keys is None:
             return {}
-        if self._table is None or self._table[0] != len(self._rows):
-            table = np.asarray(self._rows, dtype=float).reshape(len(self._rows), len(self._keys))
-            self._table = (len(self._rows), {key: table[:, k].copy()
-                                             for k, key in enumerate(self._keys)})  # fmt: skip
+        if self._table is None or self._table[0] != self._count:
+            table = np.array(self._values, dtype=float).reshape(self._count, len(self._keys))
+            self._table = (self._count, {key: table[:, k].copy()
+                                         for k, key in enumerate(self._keys)})  # fmt: skip
         return dict(self._table[1])
 
     def controller_arrays(self) -> dict[str, np.ndarray]:
@@ -327,6 +344,7 @@ class Simulation:
         """This instant's state, to :meth:`restore` any number of times: a campaign runs the
         part of a gesture every sample shares once (at the same physics step count, so that a
         restored world continues exactly as an unbroken run)."""
+        self.robot._fold_peaks()  # a short state to copy
         state = {"robot": self.robot.__dict__, "loads": self.loads, "time_s": self.time_s,
                  "references": self._references, "recorder": recorder}  # fmt: skip
         shared = self._shared()
@@ -394,10 +412,20 @@ class Simulation:
         which ``on_tick`` returned True. Returns the steps taken."""
         # mid-period: the references of the period's start
         refs, vels = self._references if reference is not None else ({}, {})
-        period = self.robot.control_period_steps
-        for k in range(steps):
-            if reference is not None and self.robot.step_count % period == 0:
+        robot = self.robot
+        robot_step, physics_step, cid = robot.step, pb.stepSimulation, self.client_id
+        period, log_period, dt = robot.control_period_steps, self.log_period_steps, robot.dt_physics
+        for k in range(steps):  # step() inlined: this loop is every scenario's cost
+            count = robot.step_count
+            if reference is not None and count % period == 0:
                 refs, vels = self._references = reference(self.time_s)
-            if self.step(refs, vels, recorder) and on_tick is not None and on_tick(self):
+            tick = robot_step(refs, vels)
+            if recorder is not None and count % log_period == 0:
+                recorder.record(self, refs, tick)
+            for load in self.loads:
+                load.apply(self, self.time_s)
+            physics_step(physicsClientId=cid)
+            self.time_s += dt
+            if tick and on_tick is not None and on_tick(self):
                 return k + 1
         return steps

@@ -74,3 +74,35 @@ def test_log_rate_must_divide_the_physics_rate_and_hold_controller_rows():
         config_for("bench", log=LogConfig(rate_hz=300.0))
     with pytest.raises(ConfigError, match="log.rate_hz"):
         config_for("bench", log=LogConfig(rate_hz=50.0))
+
+
+def test_folded_saturation_runs_match_a_step_by_step_count():
+    """The longest run at the Torque Limit cap, reduced from the logged steps in folds of any
+    length, equals counting step by step (runs crossing a fold included)."""
+    import numpy as np
+
+    with Simulation(build_config("bench-fixed")) as sim:
+        robot = sim.robot
+        (k, cap), slots = robot._servo_caps[0], len(robot._forces)
+        rng = np.random.default_rng(3)
+        for trial in range(20):
+            robot.reset_peaks()
+            capped = rng.random(300) < rng.uniform(0.2, 0.95)
+            signs = rng.choice([-1.0, 1.0], 300)
+            forces = np.where(capped, signs * cap, signs * cap * rng.uniform(0, 0.99, 300))
+            run = longest = 0
+            cuts = sorted(rng.choice(np.arange(1, 300), 6, replace=False))
+            for step, force in enumerate(forces):
+                row = [0.0] * slots
+                row[k] = float(force)
+                robot._force_log.extend(row)
+                robot._deflection_log.extend([0.0] * len(robot._spring_slots))
+                if step in cuts:
+                    robot._fold_peaks()
+                run = run + 1 if abs(force) >= cap else 0
+                longest = max(longest, run)
+            peaks = robot.step_peaks()
+            assert peaks["longest_saturation_s"][robot.driven[0]] == pytest.approx(
+                longest * robot.dt_physics
+            ), trial
+            assert peaks["peak_servo_torque_nm"][robot.driven[0]] == np.abs(forces).max()

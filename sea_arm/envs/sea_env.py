@@ -152,7 +152,7 @@ class SeaArmEnv(gym.Env):
             self.robot = self.sim.robot
         # sensor noise from the episode's generator too: reset(seed=...) fixes everything
         sensor_rng = np.random.default_rng(int(self.np_random.integers(2**63)))
-        self.robot.servo_sensor.rng = self.robot.spring_sensor.rng = sensor_rng
+        self.robot.set_sensor_rng(sensor_rng)  # every encoder, whatever its resolution
         self.sim.loads.clear()
         self.sim.reset(self.gesture(0.0)[0])
         self._person = self.make_person(self.np_random)
