@@ -9,8 +9,14 @@ interleaved repeat by repeat so that machine noise hits both alike; the figures 
 - ``env_steps_per_s``: ``sea_arm/Handshake-v0`` steps (one controller period, 10 physics steps,
   each) per second of wall time, zero actions, median of the repeats;
 - ``campaign_runs_per_min_1_worker`` / ``_2_workers``: handshake campaign throughput, exact
-  fidelity (1 kHz); ``campaign_fast_*`` the same with ``--fidelity fast`` (named in
-  ``campaign_fast_settings``), ``campaign_scaling_2_workers`` = 2 workers / 1 worker (exact);
+  fidelity (1 kHz), a campaign of ``campaign_samples`` people from the start of the workers
+  (their world builds included) to the last row; ``campaign_fast_*`` the same with
+  ``--fidelity fast`` (named in ``campaign_fast_settings``), ``campaign_scaling_2_workers`` =
+  2 workers / 1 worker (exact);
+- ``sample_cost_ms``: where one fast campaign sample's time goes (one worker, timers around
+  each part, ``campaign_samples`` / 4 people): PyBullet's step, the actuator models and their
+  peaks, the controller periods, the person's coupling, the log, the settle check, the
+  snapshot restore, the metrics, and the loop and gesture (``other``);
 - ``overhead_ratio`` = full / raw;
 - ``realtime_factor`` = simulated time / wall time of the full loop (``realtime_factor_fast``:
   the same loop at the fast fidelity's physics rate).
@@ -21,6 +27,7 @@ from __future__ import annotations
 import math
 import statistics
 import time
+from collections.abc import Callable
 
 import pybullet as pb
 
@@ -56,9 +63,16 @@ def _time_full(sim: Simulation, steps: int) -> float:
     return (time.perf_counter() - start) / steps * 1e6
 
 
-def run_benchmark(seconds: float = 2.0, repeats: int = 7) -> dict[str, float]:
+def run_benchmark(
+    seconds: float = 2.0,
+    repeats: int = 7,
+    campaign_samples: int = 48,
+    progress: Callable[[str], None] | None = None,
+) -> dict:
+    say = progress or (lambda text: None)
     config = default_config("arm")
     raw_runs, full_runs = [], []
+    say("the closed loop against PyBullet's step")
     with Simulation(config) as raw_sim, Simulation(config) as full_sim:
         raw_sim.reset(POSE)
         full_sim.reset(POSE)
@@ -75,6 +89,7 @@ def run_benchmark(seconds: float = 2.0, repeats: int = 7) -> dict[str, float]:
         fast_steps = round(seconds * fast_config.physics.rate_hz)
         _time_full(fast_sim, 200)
         fast = statistics.median(_time_full(fast_sim, fast_steps) for _ in range(repeats))
+    say("Gym env steps")
     env_rate = statistics.median(_env_steps_per_s(seconds) for _ in range(max(1, repeats // 2)))
     return {
         "physics_rate_hz": config.physics.rate_hz,
@@ -87,7 +102,8 @@ def run_benchmark(seconds: float = 2.0, repeats: int = 7) -> dict[str, float]:
         "realtime_factor": round(1e6 / (full * config.physics.rate_hz), 1),
         "realtime_factor_fast": round(1e6 / (fast * fast_config.physics.rate_hz), 1),
         "env_steps_per_s": round(env_rate, 0),
-        **_campaign_rates(),
+        **_campaign_rates(campaign_samples, say),
+        "sample_cost_ms": sample_cost_split(max(4, campaign_samples // 4)),
     }
 
 
@@ -97,20 +113,22 @@ def _fast_config():
 
     config = default_config("arm")
     for item in FIDELITIES["fast"]:
-        config = merge(config, parse_set(item))
+        if item.startswith("physics."):  # the loop's rate (the settle stop is a scenario's)
+            config = merge(config, parse_set(item))
     return config
 
 
-def _campaign_rates(samples: int = 16) -> dict:
+def _campaign_rates(samples: int, say: Callable[[str], None]) -> dict:
     """Handshake campaign runs per minute with 1 and 2 local workers (worlds built included),
     at both fidelities."""
     import tempfile
 
     from .campaign import FIDELITIES, run_campaign
 
-    out = {}
+    out: dict = {"campaign_samples": samples}
     for fidelity, prefix in (("exact", "campaign"), ("fast", "campaign_fast")):
         for workers in (1, 2):
+            say(f"a {samples}-person campaign, {fidelity}, {workers} worker(s)")
             with tempfile.TemporaryDirectory() as folder:
                 summary = run_campaign(
                     "handshake", samples, 0, folder, workers=workers, fidelity=fidelity
@@ -121,6 +139,61 @@ def _campaign_rates(samples: int = 16) -> dict:
     out["campaign_scaling_2_workers"] = round(
         out["campaign_runs_per_min_2_workers"] / out["campaign_runs_per_min_1_worker"], 2
     )
+    return out
+
+
+def sample_cost_split(samples: int = 12) -> dict[str, float]:
+    """Milliseconds per fast campaign sample spent in each part (see the module docstring),
+    measured with timers wrapped around each part for ``samples`` people in one worker."""
+    from .campaign import FIDELITIES, World, draw_samples
+    from .human import HandCoupling
+    from .robot import SeaRobot
+    from .scenarios import social
+    from .simulation import Recorder
+
+    parts = {
+        "actuators": (SeaRobot, "apply_actuators"),
+        "controller": (SeaRobot, "control"),
+        "person": (HandCoupling, "apply"),
+        "log": (Recorder, "record"),
+        "settle_check": (social.SettleStop, "__call__"),
+        "restore": (Simulation, "restore"),
+    }
+    spent = dict.fromkeys(["physics_step", *parts, "metrics", "other"], 0.0)
+    clock = time.perf_counter
+
+    def timed(name, fn):
+        def wrapper(*args, **kwargs):
+            start = clock()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                spent[name] += clock() - start
+
+        return wrapper
+
+    originals = {name: getattr(owner, attr) for name, (owner, attr) in parts.items()}
+    step, finish = pb.stepSimulation, social.finish
+    world = World("handshake", FIDELITIES["fast"])
+    people = draw_samples(samples + 1, 0)
+    world.run(people[0])  # the shared prefix, once
+    try:
+        for name, (owner, attr) in parts.items():
+            setattr(owner, attr, timed(name, originals[name]))
+        pb.stepSimulation = timed("physics_step", step)
+        social.finish = timed("metrics", finish)
+        start = clock()
+        for person in people[1:]:
+            world.run(person)
+        total = clock() - start
+    finally:
+        for name, (owner, attr) in parts.items():
+            setattr(owner, attr, originals[name])
+        pb.stepSimulation, social.finish = step, finish
+        world.sim.close()
+    spent["other"] = total - sum(spent.values())
+    out = {name: round(value / samples * 1e3, 1) for name, value in spent.items()}
+    out["total"] = round(total / samples * 1e3, 1)
     return out
 
 

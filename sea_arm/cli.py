@@ -459,12 +459,25 @@ def cmd_bench(args) -> int:
     _positive("--seconds", args.seconds, 600.0)
     if args.repeats < 1 or args.repeats > 1000:
         raise ConfigError("--repeats", args.repeats, "an integer in 1..1000")
-    results = run_benchmark(seconds=args.seconds, repeats=args.repeats)
+    if not 2 <= args.campaign_samples <= 10000:
+        raise ConfigError("--campaign-samples", args.campaign_samples, "an integer in 2..10000")
+
+    def progress(text: str) -> None:
+        print(f"bench: {text}...", file=sys.stderr, flush=True)
+
+    results = run_benchmark(
+        seconds=args.seconds,
+        repeats=args.repeats,
+        campaign_samples=args.campaign_samples,
+        progress=progress,
+    )
     if args.json:
         print(json.dumps(results, indent=2))
     else:
         for key, value in results.items():
-            print(f"{key:24s} {value}")
+            if isinstance(value, dict):
+                value = ", ".join(f"{k} {v}" for k, v in value.items())
+            print(f"{key:36s} {value}")
     return 0
 
 
@@ -1066,6 +1079,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--json", action="store_true", help="print the figures as JSON")
     bench.add_argument("--seconds", type=float, default=2.0, help="simulated time per repeat [s]")
     bench.add_argument("--repeats", type=int, default=7, help="repeats; medians are quoted")
+    bench.add_argument("--campaign-samples", type=int, default=48,
+                       help="people per campaign throughput run (default 48)")  # fmt: skip
     bench.set_defaults(func=cmd_bench)
     _add_spring_parser(sub)
     _add_pfl_parser(sub)

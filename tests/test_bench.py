@@ -1,0 +1,43 @@
+"""``sea-arm bench`` runs end to end and reports every figure the README quotes (its numbers
+are the benchmark's, measured on a quiet machine; a test only checks they are there and sane)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+KEYS = (
+    "raw_step_us",
+    "full_step_us",
+    "overhead_ratio",
+    "realtime_factor",
+    "realtime_factor_fast",
+    "env_steps_per_s",
+    "campaign_runs_per_min_1_worker",
+    "campaign_runs_per_min_2_workers",
+    "campaign_fast_runs_per_min_1_worker",
+    "campaign_fast_runs_per_min_2_workers",
+    "campaign_scaling_2_workers",
+)
+
+
+def test_bench_reports_every_figure_with_its_configuration():
+    done = subprocess.run(
+        [sys.executable, "-m", "sea_arm.cli", "bench", "--json", "--seconds", "0.05",
+         "--repeats", "1", "--campaign-samples", "4"],  # fmt: skip
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    figures = json.loads(done.stdout)
+    for key in KEYS:
+        assert figures[key] > 0, key
+    assert figures["full_step_us"] > figures["raw_step_us"]  # the loop costs more than the step
+    assert "physics.rate_hz=500" in figures["campaign_fast_settings"]
+    assert figures["campaign_samples"] == 4
+    split = figures["sample_cost_ms"]
+    assert split["physics_step"] > 0 and split["controller"] > 0 and split["other"] >= 0
+    assert abs(sum(v for k, v in split.items() if k != "total") - split["total"]) < 1.0
+    assert "bench: " in done.stderr  # progress, on stderr (stdout stays JSON)
