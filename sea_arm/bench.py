@@ -13,6 +13,10 @@ interleaved repeat by repeat so that machine noise hits both alike; the figures 
   (their world builds included) to the last row; ``campaign_fast_*`` the same with
   ``--fidelity fast`` (named in ``campaign_fast_settings``), ``campaign_scaling_2_workers`` =
   2 workers / 1 worker (exact);
+- ``campaign_fast_runs_per_min_2_workers_dask``: the fast campaign on a local Dask cluster of two
+  one-thread worker processes with :data:`sea_arm.campaign.DASK_WORKER_SETTINGS`
+  (``dask_vs_local`` = Dask / local pool, measured one after the other; absent when Dask is not
+  installed);
 - ``sample_cost_ms``: where one fast campaign sample's time goes (one worker, timers around
   each part, ``campaign_samples`` / 4 people): PyBullet's step, the actuator models and their
   peaks, the controller periods, the person's coupling, the log, the settle check, the
@@ -66,7 +70,7 @@ def _time_full(sim: Simulation, steps: int) -> float:
 def run_benchmark(
     seconds: float = 2.0,
     repeats: int = 7,
-    campaign_samples: int = 48,
+    campaign_samples: int = 96,
     progress: Callable[[str], None] | None = None,
 ) -> dict:
     say = progress or (lambda text: None)
@@ -135,11 +139,46 @@ def _campaign_rates(samples: int, say: Callable[[str], None]) -> dict:
                 )
             key = f"{prefix}_runs_per_min_{workers}_worker{'s' if workers > 1 else ''}"
             out[key] = summary["runs_per_minute"]
+    out.update(_dask_rate(samples, say, out["campaign_fast_runs_per_min_2_workers"]))
     out["campaign_fast_settings"] = " ".join(FIDELITIES["fast"])
     out["campaign_scaling_2_workers"] = round(
         out["campaign_runs_per_min_2_workers"] / out["campaign_runs_per_min_1_worker"], 2
     )
     return out
+
+
+def _dask_rate(samples: int, say: Callable[[str], None], local: float) -> dict:
+    """The fast campaign on a local two-worker Dask cluster (127.0.0.1 only)."""
+    import tempfile
+
+    try:
+        import dask
+        from dask.distributed import LocalCluster
+    except ImportError:
+        return {}
+    from .campaign import DASK_WORKER_SETTINGS, run_campaign
+
+    say(f"a {samples}-person campaign, fast, on a local 2-worker Dask cluster")
+    with (
+        dask.config.set(DASK_WORKER_SETTINGS),  # the workers' settings the README gives
+        LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+        ) as cluster,  # fmt: skip
+        tempfile.TemporaryDirectory() as folder,
+    ):
+        summary = run_campaign(
+            "handshake", samples, 0, folder, backend="dask", scheduler=cluster.scheduler_address,
+            fidelity="fast",
+        )  # fmt: skip
+    rate = summary["runs_per_minute"]
+    return {
+        "campaign_fast_runs_per_min_2_workers_dask": rate,
+        "dask_vs_local": round(rate / local, 2),
+    }
 
 
 def sample_cost_split(samples: int = 12) -> dict[str, float]:

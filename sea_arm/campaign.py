@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import json
+import math
 import os
 import shlex
 import signal
@@ -643,6 +644,48 @@ def _security(scheduler: str, tls: dict | None) -> dict:
     return {"security": security}
 
 
+# Dask worker settings for a CPU-bound campaign: a worker samples a statistical profile of its
+# tasks every 10 ms and checks its event loop every 20 ms by default, and those callbacks take the
+# GIL from the sample: 15-25 % slower samples on the 2-core development VM (a plain Python loop
+# too). Once a second costs nothing measurable. As environment variables of the workers:
+DASK_WORKER_SETTINGS = {
+    "distributed.worker.profile.interval": "1s",
+    "distributed.worker.profile.cycle": "10s",
+    "distributed.admin.tick.interval": "1s",
+}
+DASK_WORKER_ENV = " ".join(
+    f"DASK_{key.upper().replace('.', '__').replace('-', '_')}={value}"
+    for key, value in DASK_WORKER_SETTINGS.items()
+)
+BUSY_PROFILE_MS = 100.0  # a worker profiling more often than this gets the warning
+
+
+def _profile_interval_ms(dask_worker) -> float:
+    callback = dask_worker.periodic_callbacks.get("profile")
+    return float(callback.callback_time) if callback is not None else math.inf
+
+
+def _check_workers(client) -> None:
+    """A warning when the cluster's workers profile their tasks often (DASK_WORKER_SETTINGS)."""
+    import warnings
+
+    from .errors import DaskWorkerWarning
+
+    try:
+        intervals = client.run(_profile_interval_ms)
+    except Exception:  # an old or restricted cluster: nothing to say
+        return
+    busy = [w for w, ms in intervals.items() if ms < BUSY_PROFILE_MS]
+    if busy:
+        warnings.warn(
+            f"{len(busy)} of the {len(intervals)} Dask workers profile their tasks every "
+            f"{min(intervals[w] for w in busy):g} ms, which slows this campaign by 15-25 %: "
+            f"start them with {DASK_WORKER_ENV}",
+            DaskWorkerWarning,
+            stacklevel=3,
+        )
+
+
 def _run_dask(scenario, sets, todo, scheduler, tls, fd, progress, already, total):
     try:
         from dask.distributed import Client, as_completed
@@ -659,8 +702,12 @@ def _run_dask(scenario, sets, todo, scheduler, tls, fd, progress, already, total
         futures = client.map(
             run_sample, [scenario] * len(todo), [sets] * len(todo), todo, pure=False
         )
+        checked = False
         for future in as_completed(futures):
             _append(fd, future.result())
+            if not checked:  # once a worker has done a sample (they join when they can)
+                _check_workers(client)
+                checked = True
             already += 1
             if progress:
                 progress(already, total)

@@ -238,6 +238,26 @@ def cmd_compare(args) -> int:
     return 0
 
 
+@contextlib.contextmanager
+def _warning_lines():
+    """sea-arm's warnings as ``warning: ...`` lines on stderr as they come."""
+    import warnings
+
+    from .errors import SeaArmWarning
+
+    with warnings.catch_warnings():
+        shown = warnings.showwarning
+
+        def show(message, category, filename, lineno, file=None, line=None):
+            if issubclass(category, SeaArmWarning):
+                print(f"warning: {message}", file=sys.stderr)
+            else:
+                shown(message, category, filename, lineno, file, line)
+
+        warnings.showwarning = show
+        yield
+
+
 def _print_warnings(caught, skip=()) -> None:
     """sea-arm's warnings as ``warning: ...`` lines on stderr (one a warning)."""
     from .errors import SeaArmWarning
@@ -329,20 +349,21 @@ def cmd_campaign(args) -> int:
         bar.refresh()
 
     try:
-        summary = run_campaign(
-            args.scenario,
-            args.samples,
-            args.seed,
-            args.out,
-            args.workers,
-            args.backend,
-            args.scheduler,
-            args.vary or [],
-            args.set or [],
-            progress,
-            {"ca_file": args.tls_ca_file, "cert": args.tls_cert, "key": args.tls_key},
-            args.fidelity,
-        )
+        with _warning_lines():
+            summary = run_campaign(
+                args.scenario,
+                args.samples,
+                args.seed,
+                args.out,
+                args.workers,
+                args.backend,
+                args.scheduler,
+                args.vary or [],
+                args.set or [],
+                progress,
+                {"ca_file": args.tls_ca_file, "cert": args.tls_cert, "key": args.tls_key},
+                args.fidelity,
+            )
     except KeyboardInterrupt:
         if bar is not None:
             bar.close()
@@ -1079,8 +1100,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--json", action="store_true", help="print the figures as JSON")
     bench.add_argument("--seconds", type=float, default=2.0, help="simulated time per repeat [s]")
     bench.add_argument("--repeats", type=int, default=7, help="repeats; medians are quoted")
-    bench.add_argument("--campaign-samples", type=int, default=48,
-                       help="people per campaign throughput run (default 48)")  # fmt: skip
+    bench.add_argument("--campaign-samples", type=int, default=96,
+                       help="people per campaign throughput run (default 96)")  # fmt: skip
     bench.set_defaults(func=cmd_bench)
     _add_spring_parser(sub)
     _add_pfl_parser(sub)

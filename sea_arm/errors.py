@@ -48,3 +48,8 @@ class MeshWarning(SeaArmWarning):
 
 class EstimatorWarning(SeaArmWarning):
     """The estimator's velocity filter or inertial term was changed to stay quiet at rest."""
+
+
+class DaskWorkerWarning(SeaArmWarning):
+    """Dask workers whose own periodic work (a statistical profile every 10 ms) slows every
+    sample of a CPU-bound campaign."""

@@ -126,9 +126,10 @@ def free_port() -> int:
 
 
 @__import__("contextlib").contextmanager
-def local_dask_cluster(workers: int, tls_flags: tuple[str, ...] = ()):
+def local_dask_cluster(workers: int, tls_flags: tuple[str, ...] = (), tuned: bool = True):
     """A real Dask scheduler and ``workers`` one-thread workers on 127.0.0.1 (TLS-only when
-    ``tls_flags`` give --tls-ca-file/--tls-cert/--tls-key); yields the scheduler's address."""
+    ``tls_flags`` give --tls-ca-file/--tls-cert/--tls-key); yields the scheduler's address.
+    ``tuned``: the workers have the settings the README gives (DASK_WORKER_SETTINGS)."""
     import os
     import shutil
     import subprocess
@@ -136,12 +137,15 @@ def local_dask_cluster(workers: int, tls_flags: tuple[str, ...] = ()):
     import time
     from pathlib import Path
 
+    from sea_arm.campaign import DASK_WORKER_ENV
+
     dask = shutil.which("dask", path=str(Path(sys.executable).parent))
     assert dask, "the dask CLI comes with the project's dev dependencies"
     port = free_port()
     protocol = "tls" if tls_flags else "tcp"
     address = f"{protocol}://127.0.0.1:{port}"
-    quiet = {"env": {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False"},
+    tuning = dict(item.split("=") for item in DASK_WORKER_ENV.split()) if tuned else {}
+    quiet = {"env": {**os.environ, "DASK_DISTRIBUTED__WORKER__DAEMON": "False", **tuning},
              "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}  # fmt: skip
     scheduler = [dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"]
     if tls_flags:

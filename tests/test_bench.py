@@ -24,8 +24,19 @@ KEYS = (
 
 def test_bench_reports_every_figure_with_its_configuration():
     done = subprocess.run(
-        [sys.executable, "-m", "sea_arm.cli", "bench", "--json", "--seconds", "0.05",
-         "--repeats", "1", "--campaign-samples", "4"],  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "sea_arm.cli",
+            "bench",
+            "--json",
+            "--seconds",
+            "0.05",
+            "--repeats",
+            "1",
+            "--campaign-samples",
+            "4",
+        ],  # fmt: skip
         capture_output=True,
         text=True,
         timeout=300,

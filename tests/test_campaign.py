@@ -142,3 +142,14 @@ def test_dask_backend_gives_the_same_rows(reference, tmp_path):
         )
     assert summary["rows"] == SAMPLES
     assert _rows(tmp_path) == _rows(out)
+
+
+def test_dask_workers_that_profile_every_10_ms_get_a_warning(tmp_path):
+    """Dask's default workers sample a profile every 10 ms (15-25 % slower samples): the
+    campaign says how to start them, and still runs."""
+    from sea_arm.errors import DaskWorkerWarning
+
+    with local_dask_cluster(1, tuned=False) as address:
+        with pytest.warns(DaskWorkerWarning, match="DASK_DISTRIBUTED__WORKER__PROFILE__INTERVAL"):
+            summary = run_campaign("handshake", 1, 0, tmp_path, backend="dask", scheduler=address)
+    assert summary["rows"] == 1
