@@ -15,8 +15,9 @@ interleaved repeat by repeat so that machine noise hits both alike; the figures 
   2 workers / 1 worker (exact);
 - ``campaign_fast_runs_per_min_2_workers_dask``: the fast campaign on a local Dask cluster of two
   one-thread worker processes with :data:`sea_arm.campaign.DASK_WORKER_SETTINGS`
-  (``dask_vs_local`` = Dask / local pool, measured one after the other; absent when Dask is not
-  installed);
+  (``dask_vs_local`` = Dask / local pool, measured one after the other; the workers import
+  sea-arm before the clock starts, as the pool's forked workers have it from their parent;
+  absent when Dask is not installed);
 - ``sample_cost_ms``: where one fast campaign sample's time goes (one worker, timers around
   each part, ``campaign_samples`` / 4 people): PyBullet's step, the actuator models and their
   peaks, the controller periods, the person's coupling, the log, the settle check, the
@@ -28,6 +29,7 @@ interleaved repeat by repeat so that machine noise hits both alike; the figures 
 
 from __future__ import annotations
 
+import importlib
 import math
 import statistics
 import time
@@ -153,7 +155,7 @@ def _dask_rate(samples: int, say: Callable[[str], None], local: float) -> dict:
 
     try:
         import dask
-        from dask.distributed import LocalCluster
+        from dask.distributed import Client, LocalCluster
     except ImportError:
         return {}
     from .campaign import DASK_WORKER_SETTINGS, run_campaign
@@ -170,6 +172,9 @@ def _dask_rate(samples: int, say: Callable[[str], None], local: float) -> dict:
         ) as cluster,  # fmt: skip
         tempfile.TemporaryDirectory() as folder,
     ):
+        # the workers' one-time imports, as the pool's forked workers inherit the parent's
+        with Client(cluster) as client:
+            client.run(importlib.import_module, "sea_arm.campaign")
         summary = run_campaign(
             "handshake", samples, 0, folder, backend="dask", scheduler=cluster.scheduler_address,
             fidelity="fast",
