@@ -356,13 +356,14 @@ class SeaRobot:
         """Fold the logged steps into the running peaks and saturation runs."""
         if not self._force_log:
             return
+        # fmax/fmin: a NaN step (a diverged world, flagged by any_nan) leaves the peaks as they were
         forces = np.frombuffer(self._force_log).reshape(-1, len(self._forces))
-        np.maximum(self._force_max, forces.max(axis=0), out=self._force_max)
-        np.minimum(self._force_min, forces.min(axis=0), out=self._force_min)
+        np.fmax(self._force_max, np.fmax.reduce(forces, axis=0), out=self._force_max)
+        np.fmin(self._force_min, np.fmin.reduce(forces, axis=0), out=self._force_min)
         if self._spring_slots:
             deflections = np.frombuffer(self._deflection_log).reshape(-1, len(self._spring_slots))
-            np.maximum(self._spring_max, deflections.max(axis=0), out=self._spring_max)
-            np.minimum(self._spring_min, deflections.min(axis=0), out=self._spring_min)
+            np.fmax(self._spring_max, np.fmax.reduce(deflections, axis=0), out=self._spring_max)
+            np.fmin(self._spring_min, np.fmin.reduce(deflections, axis=0), out=self._spring_min)
         for i, (k, cap) in enumerate(self._servo_caps):
             capped = np.abs(forces[:, k]) >= cap  # at the Torque Limit cap, either way
             run, longest = self._saturated_steps[i], self._saturated_longest[i]

@@ -106,3 +106,19 @@ def test_folded_saturation_runs_match_a_step_by_step_count():
                 longest * robot.dt_physics
             ), trial
             assert peaks["peak_servo_torque_nm"][robot.driven[0]] == np.abs(forces).max()
+
+
+def test_a_nan_step_leaves_the_peaks_as_they_were():
+    """A diverged step (NaN torques; the log's any_nan flags it) does not turn the peaks NaN."""
+    import numpy as np
+
+    with Simulation(build_config("bench-fixed")) as sim:
+        robot = sim.robot
+        slots, springs = len(robot._forces), len(robot._spring_slots)
+        robot.reset_peaks()
+        robot._force_log.extend([0.5] * slots + [math.nan] * slots)
+        robot._deflection_log.extend([0.01] * springs + [math.nan] * springs)
+        peaks = robot.step_peaks()
+        values = [v for table in peaks.values() for v in table.values()]
+        assert all(np.isfinite(values)), peaks
+        assert peaks["peak_servo_torque_nm"][robot.driven[0]] == 0.5
