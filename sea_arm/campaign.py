@@ -38,15 +38,18 @@ from .runner import _jsonable
 SCENARIOS = ("handshake",)  # campaigns draw people for these scenarios
 # How exactly each sample is simulated (``--fidelity``), as settings laid under ``--set``:
 # - exact: the reference model, physics at 1 kHz;
-# - fast: physics at 500 Hz (five steps per 100 Hz controller period). The explicit servo model
-#   stays stable there because every servo joint carries its reflected rotor inertia. Validated
-#   against exact over 200 seeded people, tugs included (tests/test_fidelity.py): identical
-#   verdicts; each servo's peak torque within 3 % of its cap, each spring's peak deflection
-#   within 3 %, the peak contact force within 3 % or 0.2 N. (300 Hz is 2x faster again but
-#   misses these: deflections 4 % off, the largest servo load 5 %.)
+# - fast: physics at 500 Hz (five steps per 100 Hz controller period; the explicit servo model
+#   stays stable there because every servo joint carries its reflected rotor inertia), and the
+#   run ends once the arm has settled in the rest for 0.3 s (SettleStop: longer than half a
+#   period of the arm's ~2 Hz ringing on its springs, so a later extreme of either sign is
+#   smaller than one already seen). Validated against exact over 200 seeded people of the default
+#   population, tugs included (tests/test_fidelity.py): identical verdicts; each servo's peak
+#   torque within 3 % of its cap, each spring's peak deflection within 3 %, the peak contact
+#   force within 3 % or 0.2 N. (400 Hz misses these: deflections 3.4 % off, contact force 8.8 %;
+#   300 Hz more.) Outside the default population and arm a fast campaign warns.
 FIDELITIES: dict[str, tuple[str, ...]] = {
     "exact": (),
-    "fast": ("physics.rate_hz=500", "scenario.settle_stop_s=0.5"),
+    "fast": ("physics.rate_hz=500", "scenario.settle_stop_s=0.3"),
 }
 # documented variations (uniform unless a list of choices), drawn with --vary NAME
 VARIATIONS = {
@@ -381,6 +384,8 @@ def run_campaign(
     from .runner import build_config
 
     base = build_config(scenario, sets=list(sets))  # validate before any work
+    if fidelity != "exact":
+        _check_validated(scenario, fidelity, base, vary)
     all_samples = draw_samples(samples, seed, vary, base.population.ranges())
     out = Path(out)
     check_out_folder(out)
@@ -430,6 +435,34 @@ def run_campaign(
         )
         write_atomic(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     return summary
+
+
+def _check_validated(scenario: str, fidelity: str, base: Config, vary) -> None:
+    """A warning when a campaign at ``fidelity`` leaves what tests/test_fidelity.py validated it
+    on: the default population and arm (``--vary`` and ``--set`` change them)."""
+    import dataclasses
+    import warnings
+
+    from .errors import FidelityWarning
+    from .runner import build_config
+
+    validated = build_config(scenario, sets=list(FIDELITIES[fidelity]))
+    changed = [
+        f.name
+        for f in dataclasses.fields(base)
+        if getattr(base, f.name) != getattr(validated, f.name)
+    ]
+    changed += [f"--vary {name}" for name in vary]
+    if changed:
+        warnings.warn(
+            f"--fidelity {fidelity} was validated against exact on the default population and "
+            f"arm; this campaign changes {', '.join(changed)}: its verdicts and peaks are not "
+            "validated (with tugs to 12 N the verdicts matched, but one servo peak in 200 came "
+            "out 37 % of its cap below exact, near the deflection guard): quote --fidelity "
+            "exact numbers",
+            FidelityWarning,
+            stacklevel=3,
+        )
 
 
 @contextlib.contextmanager

@@ -53,3 +53,7 @@ class EstimatorWarning(SeaArmWarning):
 class DaskWorkerWarning(SeaArmWarning):
     """Dask workers whose own periodic work (a statistical profile every 10 ms) slows every
     sample of a CPU-bound campaign."""
+
+
+class FidelityWarning(SeaArmWarning):
+    """A campaign at the fast fidelity outside the population and arm it was validated on."""

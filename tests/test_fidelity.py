@@ -104,3 +104,14 @@ def test_same_safety_peaks(both):
         assert peak_servo_load(f["metrics"] | {"servo_max_torque_nm": caps}) == pytest.approx(
             peak_servo_load(e["metrics"] | {"servo_max_torque_nm": caps}), abs=SERVO_TOL
         )
+
+
+def test_fast_outside_its_validation_says_so(tmp_path):
+    """A fast campaign on another population or arm than the validated one warns, naming what
+    changed; the default one does not (warnings are errors in the suite)."""
+    from sea_arm.errors import FidelityWarning
+
+    with pytest.warns(FidelityWarning, match=r"changes population, --vary ks_scale"):
+        run_campaign("handshake", 1, 0, tmp_path / "a", workers=1, fidelity="fast",
+                     sets=["population.tug_magnitude_n=[0, 12]"], vary=["ks_scale"])  # fmt: skip
+    run_campaign("handshake", 1, 0, tmp_path / "b", workers=1, fidelity="fast")
