@@ -269,10 +269,9 @@ def _metrics(scenario: str, config: Config, log: dict) -> dict:
     """The simulation's metrics of ``scenario`` where a bench can measure them (no force sensor:
     the pushes are the planned ones)."""
     from ..scenarios.bench import (
-        PUSH_SETTLE_S,
         RECOVERY_BAND_DEG,
-        _spring_change,
         first_time_within,
+        fixed_push_metrics,
         phase_lag_deg,
         switch_count,
     )
@@ -291,26 +290,8 @@ def _metrics(scenario: str, config: Config, log: dict) -> dict:
         lever = 0.15  # the bench tip (urdf/sea_bench.urdf)
         ks = config.springs[j].ks_nm_per_deg * 180.0 / math.pi
         pushes = _planned_pushes(config)
-        error_deg = np.degrees(arm - reference)
-        shift_deg = np.degrees(log[f"{j}.reference_modified_rad"] - reference)
-        sub = [q for q in pushes if abs(q.force_n) * lever <= tau0]
-        window = np.zeros_like(t, dtype=bool)
-        for q in sub:
-            window |= (t >= q.start_s) & (t < q.end_s + PUSH_SETTLE_S)
-        last_end = max((q.end_s for q in pushes), default=0.0)
-        out.update({
-            "max_deviation_deg": float(np.abs(error_deg).max()),
-            "deviation_below_threshold_deg": float(np.abs(error_deg[window]).max())
-            if window.any() else 0.0,
-            "passive_deflection_deg": math.degrees(max((abs(q.force_n) * lever / ks for q in sub),
-                                                       default=0.0)),
-            "spring_change_below_threshold_deg": _spring_change(log, j, sub, t),
-            "reference_shift_below_threshold_deg": float(np.abs(shift_deg[window]).max())
-            if window.any() else 0.0,
-            "recovery_time_s": first_time_within(t, error_deg, last_end, RECOVERY_BAND_DEG),
-            "push_torque_nm": [q.force_n * lever for q in pushes],
-            "push_kind": p.push_kind,
-        })  # fmt: skip
+        out.update(fixed_push_metrics(log, j, reference, pushes, lever, tau0, ks))
+        out["push_kind"] = p.push_kind
         return out
     ref = log[f"{j}.reference_rad"]
     ref_mod = log[f"{j}.reference_modified_rad"]

@@ -222,6 +222,27 @@ def run_fixed(config: Config, progress=None) -> ScenarioResult:
     full_log = recorder.arrays()
     log["push_force_n"] = np.array([load.force_now(t) for t in log["time_s"]])
     full_log["push_force_n"] = np.array([load.force_now(x) for x in full_log["time_s"]])
+    metrics = {
+        "tau0_nm": tau0,
+        "switch_count": switch_count(log[f"{j}.mode"]),
+        "max_abs_tau_interaction_nm": float(np.abs(log[f"{j}.tau_interaction_nm"]).max()),
+        **fixed_push_metrics(log, j, reference, pushes, lever, tau0, ks),
+        "push_kind": p.push_kind,
+        **_transmitted(log, j, pushes, lever),
+    }
+    metrics["joint"] = j
+    metrics.update({key: values.get(j) for key, values in peaks.items()})
+    metrics.update(held_joint_motion(log, subject))
+    figure = _figure_fixed(log, j, reference, None if config.controller.mode == "rigid" else tau0)
+    return ScenarioResult(metrics, full_log, {"fixed_reference": figure})
+
+
+def fixed_push_metrics(log, j: str, reference: float, pushes, lever: float, tau0: float,
+                       ks: float) -> dict:  # fmt: skip
+    """The fixed-reference experiment's metrics of a log (simulated or recorded on the servos):
+    deviations and reference shifts overall and during the pushes below the threshold (with
+    ``PUSH_SETTLE_S`` after each), their passive deflection, the recovery after the last push.
+    ``lever``: tip distance [m]; ``ks``: the spring's stiffness [N m/rad]."""
     t = log["time_s"]
     error_deg = np.degrees(log[f"{j}.arm_rad"] - reference)
     ref_shift_deg = np.degrees(log[f"{j}.reference_modified_rad"] - reference)
@@ -230,10 +251,7 @@ def run_fixed(config: Config, progress=None) -> ScenarioResult:
     for q in sub:
         sub_window |= (t >= q.start_s) & (t < q.end_s + PUSH_SETTLE_S)
     last_end = max((q.end_s for q in pushes), default=0.0)
-    metrics = {
-        "tau0_nm": tau0,
-        "switch_count": switch_count(log[f"{j}.mode"]),
-        "max_abs_tau_interaction_nm": float(np.abs(log[f"{j}.tau_interaction_nm"]).max()),
+    return {
         "max_deviation_deg": float(np.abs(error_deg).max()),
         "deviation_below_threshold_deg": float(np.abs(error_deg[sub_window]).max())
         if sub_window.any()
@@ -247,14 +265,7 @@ def run_fixed(config: Config, progress=None) -> ScenarioResult:
         else 0.0,
         "recovery_time_s": first_time_within(t, error_deg, last_end, RECOVERY_BAND_DEG),
         "push_torque_nm": [q.force_n * lever for q in pushes],
-        "push_kind": p.push_kind,
-        **_transmitted(log, j, pushes, lever),
     }
-    metrics["joint"] = j
-    metrics.update({key: values.get(j) for key, values in peaks.items()})
-    metrics.update(held_joint_motion(log, subject))
-    figure = _figure_fixed(log, j, reference, None if config.controller.mode == "rigid" else tau0)
-    return ScenarioResult(metrics, full_log, {"fixed_reference": figure})
 
 
 def _spring_change(log, j: str, pushes, t) -> float:
