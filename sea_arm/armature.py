@@ -18,8 +18,14 @@ other entry of the mass matrix changes. The flywheel's angle is meaningless (it 
 velocity, equal to the joint's, matters. ``sea-arm validate`` measures the resulting joint-space
 mass matrix from impulse responses against MuJoCo's with ``dof_armature``.
 
-The links carrying a servo joint's child (an SEA hub, a rigid joint's horn) keep their own small,
-true inertia. With the armature elsewhere, a torque on an SEA's motor joint would accelerate the
+A joint with no movable joint between it and the fixed base (the shoulder's first servo, the
+bench's motor) is the exception: its child link turns with that joint alone, so an inertia about
+the joint's axis added to that link *is* armature, exactly (:meth:`RotorArmature.is_root`). Such
+joints carry :math:`J_m` on their child link, no flywheel: a geared flywheel costs the step about
+as much as the arm's own dynamics, and the root joint's disc costs nothing.
+
+The other links carrying a servo joint's child (an SEA hub, a rigid joint's horn) keep their own
+small, true inertia. With the armature elsewhere, a torque on an SEA's motor joint would accelerate the
 bare hub to hundreds of rad/s before the constraint solve; PyBullet clamps joint speeds at
 ``maxJointVelocity`` (100 rad/s by default) before solving, so it is raised for those joints.
 """
@@ -44,8 +50,13 @@ class RotorArmature:
     Args:
         client_id: PyBullet physics client.
         body_id: the robot.
-        joint_indices: PyBullet joint index of each geared joint (revolute).
+        joint_indices: PyBullet joint index of each joint given an armature (revolute).
         inertias_kg_m2: the reflected rotor inertia :math:`J_m` of each [kg m^2].
+        link_inertias: the links' own inertia diagonals, saved by an earlier ``RotorArmature`` on
+            the same body (by link index), to restore them later.
+
+    Root joints (:meth:`is_root`) carry their armature on their child link (``hub_joints``);
+    the others are geared to a flywheel (``geared_joints``).
     """
 
     def __init__(
@@ -54,17 +65,22 @@ class RotorArmature:
         body_id: int,
         joint_indices: list[int],
         inertias_kg_m2: list[float],
+        link_inertias: dict[int, tuple[float, float, float]] | None = None,
     ):
         if len(joint_indices) != len(inertias_kg_m2):
             raise ValueError("RotorArmature: one inertia per joint")
         self.client_id, self.body_id = client_id, body_id
         self.joint_indices = list(joint_indices)
+        self.hub_joints = [j for j in self.joint_indices if self.is_root(j)]
+        self.geared_joints = [j for j in self.joint_indices if j not in self.hub_joints]
         self.flywheel_id: int | None = None
         self.constraints: list[int] = []
-        self._link_inertias: dict[int, tuple[float, float, float]] = {}  # URDF values, by link
-        if not joint_indices:
+        # the links' own inertia diagonals (the URDF's, after the plant's factors), by link
+        self._link_inertias: dict[int, tuple[float, float, float]] = dict(link_inertias or {})
+        if not self.geared_joints:
+            self.set_inertias(inertias_kg_m2)
             return
-        cid, n = client_id, len(joint_indices)
+        cid, n = client_id, len(self.geared_joints)
         pb.setPhysicsEngineParameter(
             solverResidualThreshold=SOLVER_RESIDUAL_THRESHOLD, physicsClientId=cid
         )
@@ -87,7 +103,7 @@ class RotorArmature:
         pb.setJointMotorControlArray(
             fly, list(range(n)), pb.VELOCITY_CONTROL, forces=[0.0] * n, physicsClientId=cid
         )
-        for joint in joint_indices:
+        for joint in self.geared_joints:
             pb.changeDynamics(
                 body_id, joint, maxJointVelocity=MAX_JOINT_VELOCITY_RAD_S, physicsClientId=cid
             )
@@ -96,7 +112,7 @@ class RotorArmature:
 
     def _create_constraints(self) -> None:
         cid, fly = self.client_id, self.flywheel_id
-        for k, joint in enumerate(self.joint_indices):
+        for k, joint in enumerate(self.geared_joints):
             constraint = pb.createConstraint(
                 self.body_id,
                 joint,
@@ -114,15 +130,42 @@ class RotorArmature:
             )
             self.constraints.append(constraint)
 
+    def is_root(self, joint_index: int) -> bool:
+        """Whether an inertia on ``joint_index``'s child link about the joint axis is armature:
+        only fixed joints lie between the joint and the (fixed) base, and the axis is a principal
+        axis of the child's inertia (a diagonal can express the disc there)."""
+        cid, body = self.client_id, self.body_id
+        info = pb.getJointInfo(body, joint_index, physicsClientId=cid)
+        parent = info[16]
+        while parent != -1:
+            parent_info = pb.getJointInfo(body, parent, physicsClientId=cid)
+            if parent_info[2] != pb.JOINT_FIXED:
+                return False
+            parent = parent_info[16]
+        return max(abs(a) for a in self._axis_in_inertial_frame(joint_index)) > 1.0 - 1e-9
+
+    def _axis_in_inertial_frame(self, link_index: int) -> list[float]:
+        cid, body = self.client_id, self.body_id
+        orientation = pb.getDynamicsInfo(body, link_index, physicsClientId=cid)[4]
+        axis_link = pb.getJointInfo(body, link_index, physicsClientId=cid)[13]
+        rot = pb.getMatrixFromQuaternion(orientation)  # inertial frame -> link frame, row-major
+        return [sum(rot[3 * r + c] * axis_link[r] for r in range(3)) for c in range(3)]
+
     def set_inertias(self, inertias_kg_m2: list[float]) -> None:
-        """Change every flywheel's inertia [kg m^2] (a reconfigured world reuses the body)."""
-        if self.flywheel_id is None:
-            return
+        """Change every joint's armature [kg m^2] (a reconfigured world reuses the body)."""
         if len(inertias_kg_m2) != len(self.joint_indices):
             raise ValueError("RotorArmature: one inertia per joint")
-        for k, inertia in enumerate(inertias_kg_m2):
+        for inertia in inertias_kg_m2:
             if not inertia > 0.0:
                 raise ValueError(f"RotorArmature: inertia {inertia} kg m^2 must be > 0")
+        by_joint = dict(zip(self.joint_indices, inertias_kg_m2, strict=True))
+        for joint in self.hub_joints:
+            self.set_link_armature(joint, by_joint[joint])
+        self.inertias_kg_m2 = list(inertias_kg_m2)
+        if self.flywheel_id is None:
+            return
+        for k, joint in enumerate(self.geared_joints):
+            inertia = by_joint[joint]
             pb.changeDynamics(
                 self.flywheel_id,
                 k,
@@ -132,7 +175,6 @@ class RotorArmature:
                 jointDamping=0.0,
                 physicsClientId=self.client_id,
             )
-        self.inertias_kg_m2 = list(inertias_kg_m2)
 
     def sync(self) -> None:
         """Set each flywheel's speed to its joint's (after a joint state was reset), and start
@@ -141,7 +183,7 @@ class RotorArmature:
         if self.flywheel_id is None:
             return
         cid = self.client_id
-        states = pb.getJointStates(self.body_id, self.joint_indices, physicsClientId=cid)
+        states = pb.getJointStates(self.body_id, self.geared_joints, physicsClientId=cid)
         for k, state in enumerate(states):
             pb.resetJointState(self.flywheel_id, k, 0.0, state[1], physicsClientId=cid)
         for constraint in self.constraints:
@@ -150,8 +192,9 @@ class RotorArmature:
         self._create_constraints()
 
     def set_link_armature(self, link_index: int, inertia_kg_m2: float) -> None:
-        """The old way, for a joint whose spring is locked (rigid mode): a thin disc of
-        ``inertia_kg_m2`` about the joint axis added to its child link's own inertia. A position
+        """A thin disc of ``inertia_kg_m2`` about the joint axis added to its child link's own
+        inertia: armature for a root joint (:meth:`is_root`), and the old way for a joint whose
+        spring is locked (rigid mode). A position
         lock on the spring and a flywheel geared to the motor both act on the nearly massless
         hub, and PyBullet's iterative solver then fails to hold the lock (the spring yields by
         degrees); with the inertia on the hub it holds. The price: the hub's inertia also turns
@@ -159,14 +202,13 @@ class RotorArmature:
         cid, body = self.client_id, self.body_id
         info = pb.getDynamicsInfo(body, link_index, physicsClientId=cid)
         original = self._link_inertias.setdefault(link_index, tuple(info[2]))
-        axis_link = pb.getJointInfo(body, link_index, physicsClientId=cid)[13]
-        rot = pb.getMatrixFromQuaternion(info[4])  # inertial frame -> link frame, row-major
-        axis = [sum(rot[3 * r + c] * axis_link[r] for r in range(3)) for c in range(3)]
+        axis = self._axis_in_inertial_frame(link_index)
         diagonal = [original[k] + 0.5 * inertia_kg_m2 * (1.0 + axis[k] * axis[k]) for k in range(3)]
         pb.changeDynamics(body, link_index, localInertiaDiagonal=diagonal, physicsClientId=cid)
 
     def restore_links(self, keep: set[int] = frozenset()) -> None:
-        """Give every link changed by :meth:`set_link_armature` (but ``keep``) its own inertia."""
+        """Give every link changed by :meth:`set_link_armature` (but ``keep``) its own inertia
+        (the root joints' armature too: :meth:`set_inertias` puts it back)."""
         for link, original in list(self._link_inertias.items()):
             if link in keep:
                 continue
@@ -176,10 +218,12 @@ class RotorArmature:
             del self._link_inertias[link]
 
     def remove(self) -> None:
-        """Delete the constraints and the flywheel body."""
+        """Delete the constraints and the flywheel body, and take the root joints' armature off
+        their links."""
         cid = self.client_id
         if not pb.isConnected(cid):
             return
+        self.restore_links(keep=set(self._link_inertias) - set(self.hub_joints))
         for constraint in self.constraints:
             pb.removeConstraint(constraint, physicsClientId=cid)
         if self.flywheel_id is not None:

@@ -508,7 +508,9 @@ class SeaRobot:
 
     def _configure_armature(self, armature: RotorArmature | None) -> None:
         """Each driven servo's reflected rotor inertia on its own joint only (armature): in
-        PyBullet by a geared flywheel, in the Pinocchio model as ``model.armature``. Held
+        PyBullet by a geared flywheel, or on its child link for a joint next to the fixed base
+        (exact there, :meth:`RotorArmature.is_root`), in the Pinocchio model as
+        ``model.armature``. Held
         joints are clamped. Where position locks are in use (a locked spring in
         rigid mode, the clamped arm of single-joint mode), the servo's hub carries it instead:
         PyBullet's solver cannot hold those locks next to a flywheel geared to a nearly
@@ -526,13 +528,13 @@ class SeaRobot:
         if armature is not None and armature.joint_indices == indices:
             armature.set_inertias(inertias)
         else:
-            previous = armature
-            armature = RotorArmature(self.client_id, self.body_id, indices, inertias)
-            if previous is not None:
-                armature._link_inertias = previous._link_inertias
-                previous.remove()
+            saved = {}
+            if armature is not None:
+                armature.remove()
+                saved = armature._link_inertias
+            armature = RotorArmature(self.client_id, self.body_id, indices, inertias, saved)
         hubs = {self.joint_map.joint_index[model.servo_joints[n]]: n for n in locked}
-        armature.restore_links(keep=set())
+        armature.restore_links(keep=set(armature.hub_joints))
         for link, name in hubs.items():
             armature.set_link_armature(link, inertia[name])
         self.armature = armature
