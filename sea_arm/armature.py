@@ -25,9 +25,10 @@ joints carry :math:`J_m` on their child link, no flywheel: a geared flywheel cos
 as much as the arm's own dynamics, and the root joint's disc costs nothing.
 
 The other links carrying a servo joint's child (an SEA hub, a rigid joint's horn) keep their own
-small, true inertia. With the armature elsewhere, a torque on an SEA's motor joint would accelerate the
-bare hub to hundreds of rad/s before the constraint solve; PyBullet clamps joint speeds at
-``maxJointVelocity`` (100 rad/s by default) before solving, so it is raised for those joints.
+small, true inertia. With the armature elsewhere, a torque on an SEA's motor joint would
+accelerate the bare hub to hundreds of rad/s before the constraint solve; PyBullet clamps joint
+speeds at ``maxJointVelocity`` (100 rad/s by default) before solving, so it is raised for those
+joints.
 """
 
 from __future__ import annotations
