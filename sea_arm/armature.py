@@ -33,6 +33,8 @@ joints.
 
 from __future__ import annotations
 
+import math
+
 import pybullet as pb
 
 FLYWHEEL_MASS_KG = 1.0e-3  # a PyBullet link needs a mass; its centre of mass is on its axis
@@ -133,8 +135,8 @@ class RotorArmature:
 
     def is_root(self, joint_index: int) -> bool:
         """Whether an inertia on ``joint_index``'s child link about the joint axis is armature:
-        only fixed joints lie between the joint and the (fixed) base, and the axis is a principal
-        axis of the child's inertia (a diagonal can express the disc there)."""
+        only fixed joints lie between the joint and the (fixed) base, and the axis is one of the
+        axes of the child's inertial frame (where a diagonal can express the disc)."""
         cid, body = self.client_id, self.body_id
         info = pb.getJointInfo(body, joint_index, physicsClientId=cid)
         parent = info[16]
@@ -149,8 +151,9 @@ class RotorArmature:
         cid, body = self.client_id, self.body_id
         orientation = pb.getDynamicsInfo(body, link_index, physicsClientId=cid)[4]
         axis_link = pb.getJointInfo(body, link_index, physicsClientId=cid)[13]
+        norm = math.sqrt(sum(a * a for a in axis_link))  # a URDF axis need not be a unit vector
         rot = pb.getMatrixFromQuaternion(orientation)  # inertial frame -> link frame, row-major
-        return [sum(rot[3 * r + c] * axis_link[r] for r in range(3)) for c in range(3)]
+        return [sum(rot[3 * r + c] * axis_link[r] for r in range(3)) / norm for c in range(3)]
 
     def set_inertias(self, inertias_kg_m2: list[float]) -> None:
         """Change every joint's armature [kg m^2] (a reconfigured world reuses the body)."""
