@@ -8,12 +8,13 @@ interleaved repeat by repeat so that machine noise hits both alike; the figures 
   ``stepSimulation``: what every scenario pays per physics step;
 - ``env_steps_per_s``: ``sea_arm/Handshake-v0`` steps (one controller period, 10 physics steps,
   each) per second of wall time, zero actions, median of the repeats;
-- ``campaign_runs_per_min_1_worker`` / ``_2_workers``: handshake campaign throughput, exact
-  fidelity (1 kHz), a campaign of ``campaign_samples`` people from the start of the workers
-  (their world builds included) to the last row; ``campaign_fast_*`` the same with
-  ``--fidelity fast`` (named in ``campaign_fast_settings``), ``campaign_scaling_2_workers`` =
-  2 workers / 1 worker (exact);
-- ``campaign_fast_runs_per_min_2_workers_dask``: the fast campaign on a local Dask cluster of two
+- ``campaign_runs_per_min_1_worker`` / ``_2_workers``: handshake campaign throughput at the
+  campaign fidelity named in ``campaign_fidelity`` (``fast``) and ``campaign_settings`` (what it
+  sets), a campaign of ``campaign_samples`` people from the start of the workers (their world
+  builds included) to the last row; ``campaign_exact_*`` the same at the exact fidelity (1 kHz,
+  the reference), ``campaign_scaling_2_workers`` / ``campaign_exact_scaling_2_workers`` =
+  2 workers / 1 worker;
+- ``campaign_runs_per_min_2_workers_dask``: the fast campaign on a local Dask cluster of two
   one-thread worker processes with :data:`sea_arm.campaign.DASK_WORKER_SETTINGS`
   (``dask_vs_local`` = Dask / local pool, measured one after the other; the workers import
   sea-arm before the clock starts, as the pool's forked workers have it from their parent;
@@ -39,6 +40,11 @@ import pybullet as pb
 
 from .config import default_config
 from .simulation import Simulation
+
+# the fidelity the campaign figures are measured at (the exact one is measured beside it): the
+# one a safety campaign of thousands of people runs at, validated against exact
+# (tests/test_fidelity.py)
+CAMPAIGN_FIDELITY = "fast"
 
 POSE = {
     "shoulder_pitch": math.radians(40),
@@ -131,8 +137,12 @@ def _campaign_rates(samples: int, say: Callable[[str], None]) -> dict:
 
     from .campaign import FIDELITIES, run_campaign
 
-    out: dict = {"campaign_samples": samples}
-    for fidelity, prefix in (("exact", "campaign"), ("fast", "campaign_fast")):
+    out: dict = {
+        "campaign_samples": samples,
+        "campaign_fidelity": CAMPAIGN_FIDELITY,
+        "campaign_settings": " ".join(FIDELITIES[CAMPAIGN_FIDELITY]),
+    }
+    for fidelity, prefix in ((CAMPAIGN_FIDELITY, "campaign"), ("exact", "campaign_exact")):
         for workers in (1, 2):
             say(f"a {samples}-person campaign, {fidelity}, {workers} worker(s)")
             with tempfile.TemporaryDirectory() as folder:
@@ -141,11 +151,10 @@ def _campaign_rates(samples: int, say: Callable[[str], None]) -> dict:
                 )
             key = f"{prefix}_runs_per_min_{workers}_worker{'s' if workers > 1 else ''}"
             out[key] = summary["runs_per_minute"]
-    out.update(_dask_rate(samples, say, out["campaign_fast_runs_per_min_2_workers"]))
-    out["campaign_fast_settings"] = " ".join(FIDELITIES["fast"])
-    out["campaign_scaling_2_workers"] = round(
-        out["campaign_runs_per_min_2_workers"] / out["campaign_runs_per_min_1_worker"], 2
-    )
+        out[f"{prefix}_scaling_2_workers"] = round(
+            out[f"{prefix}_runs_per_min_2_workers"] / out[f"{prefix}_runs_per_min_1_worker"], 2
+        )
+    out.update(_dask_rate(samples, say, out["campaign_runs_per_min_2_workers"]))
     return out
 
 
@@ -160,7 +169,7 @@ def _dask_rate(samples: int, say: Callable[[str], None], local: float) -> dict:
         return {}
     from .campaign import DASK_WORKER_SETTINGS, run_campaign
 
-    say(f"a {samples}-person campaign, fast, on a local 2-worker Dask cluster")
+    say(f"a {samples}-person campaign, {CAMPAIGN_FIDELITY}, on a local 2-worker Dask cluster")
     with (
         dask.config.set(DASK_WORKER_SETTINGS),  # the workers' settings the README gives
         LocalCluster(
@@ -177,11 +186,11 @@ def _dask_rate(samples: int, say: Callable[[str], None], local: float) -> dict:
             client.run(importlib.import_module, "sea_arm.campaign")
         summary = run_campaign(
             "handshake", samples, 0, folder, backend="dask", scheduler=cluster.scheduler_address,
-            fidelity="fast",
+            fidelity=CAMPAIGN_FIDELITY,
         )  # fmt: skip
     rate = summary["runs_per_minute"]
     return {
-        "campaign_fast_runs_per_min_2_workers_dask": rate,
+        "campaign_runs_per_min_2_workers_dask": rate,
         "dask_vs_local": round(rate / local, 2),
     }
 

@@ -16,9 +16,10 @@ KEYS = (
     "env_steps_per_s",
     "campaign_runs_per_min_1_worker",
     "campaign_runs_per_min_2_workers",
-    "campaign_fast_runs_per_min_1_worker",
-    "campaign_fast_runs_per_min_2_workers",
+    "campaign_exact_runs_per_min_1_worker",
+    "campaign_exact_runs_per_min_2_workers",
     "campaign_scaling_2_workers",
+    "campaign_exact_scaling_2_workers",
 )
 
 
@@ -46,7 +47,9 @@ def test_bench_reports_every_figure_with_its_configuration():
     for key in KEYS:
         assert figures[key] > 0, key
     assert figures["full_step_us"] > figures["raw_step_us"]  # the loop costs more than the step
-    assert "physics.rate_hz=500" in figures["campaign_fast_settings"]
+    # the configuration the campaign figures used, named
+    assert figures["campaign_fidelity"] == "fast"
+    assert "physics.rate_hz=500" in figures["campaign_settings"]
     assert figures["campaign_samples"] == 4
     split = figures["sample_cost_ms"]
     assert split["physics_step"] > 0 and split["controller"] > 0 and split["other"] >= 0
