@@ -25,7 +25,9 @@ interleaved repeat by repeat so that machine noise hits both alike; the figures 
   snapshot restore, the metrics, and the loop and gesture (``other``);
 - ``overhead_ratio`` = full / raw;
 - ``realtime_factor`` = simulated time / wall time of the full loop (``realtime_factor_fast``:
-  the same loop at the fast fidelity's physics rate).
+  the same loop at the fast fidelity's physics rate);
+- ``targets``: each of :data:`TARGETS` with its measured value and whether it is met (printed
+  first).
 """
 
 from __future__ import annotations
@@ -103,7 +105,7 @@ def run_benchmark(
         fast = statistics.median(_time_full(fast_sim, fast_steps) for _ in range(repeats))
     say("Gym env steps")
     env_rate = statistics.median(_env_steps_per_s(seconds) for _ in range(max(1, repeats // 2)))
-    return {
+    figures = {
         "physics_rate_hz": config.physics.rate_hz,
         "controller_rate_hz": config.controller.rate_hz,
         "repeats": repeats,
@@ -117,6 +119,43 @@ def run_benchmark(
         **_campaign_rates(campaign_samples, say),
         "sample_cost_ms": sample_cost_split(max(4, campaign_samples // 4)),
     }
+    return {"targets": judge_targets(figures), **figures}
+
+
+# What the loop and the campaigns are asked for (the throughput targets): key, bound, sense
+TARGETS = (
+    ("overhead_ratio", 2.0, "<="),
+    ("realtime_factor", 50.0, ">="),
+    ("campaign_runs_per_min_2_workers", 1000.0, ">="),
+    ("campaign_scaling_2_workers", 1.8, ">="),
+    ("dask_vs_local", 0.9, ">="),
+)
+
+
+def judge_targets(figures: dict) -> dict[str, dict]:
+    """Each target's measured value, bound and whether it is met (``None``: not measured, e.g.
+    the Dask ratio without Dask installed)."""
+    out = {}
+    for key, bound, sense in TARGETS:
+        value = figures.get(key)
+        met = None if value is None else (value <= bound if sense == "<=" else value >= bound)
+        out[key] = {"value": value, "target": f"{sense} {bound:g}", "met": met}
+    return out
+
+
+def format_targets(targets: dict[str, dict], figures: dict) -> list[str]:
+    """The targets first, one line each, with the configuration a campaign figure used."""
+    lines = ["targets:"]
+    for key, row in targets.items():
+        verdict = {True: "met", False: "NOT met", None: "not measured"}[row["met"]]
+        note = ""
+        if key.startswith("campaign_") or key == "dask_vs_local":
+            note = f"  ({figures.get('campaign_fidelity')}: {figures.get('campaign_settings')})"
+        elif key == "realtime_factor":
+            note = f"  (exact, {figures.get('physics_rate_hz'):g} Hz)"
+        value = "-" if row["value"] is None else str(row["value"])
+        lines.append(f"  {key:34s} {value:>8s}  {row['target']:8s} {verdict}{note}")
+    return lines
 
 
 def _fast_config():

@@ -495,7 +495,12 @@ def cmd_bench(args) -> int:
     if args.json:
         print(json.dumps(results, indent=2))
     else:
+        from .bench import format_targets
+
+        print("\n".join(format_targets(results["targets"], results)))
         for key, value in results.items():
+            if key == "targets":
+                continue
             if isinstance(value, dict):
                 value = ", ".join(f"{k} {v}" for k, v in value.items())
             print(f"{key:36s} {value}")

@@ -7,6 +7,8 @@ import json
 import subprocess
 import sys
 
+from sea_arm.bench import TARGETS, format_targets, judge_targets
+
 KEYS = (
     "raw_step_us",
     "full_step_us",
@@ -55,3 +57,29 @@ def test_bench_reports_every_figure_with_its_configuration():
     assert split["physics_step"] > 0 and split["controller"] > 0 and split["other"] >= 0
     assert abs(sum(v for k, v in split.items() if k != "total") - split["total"]) < 1.0
     assert "bench: " in done.stderr  # progress, on stderr (stdout stays JSON)
+    targets = figures["targets"]
+    assert set(targets) == {key for key, _, _ in TARGETS}
+    for key, bound, sense in TARGETS:
+        row = targets[key]
+        assert row["value"] == figures.get(key) and row["target"] == f"{sense} {bound:g}"
+        if row["value"] is not None:
+            assert row["met"] == (row["value"] <= bound if sense == "<=" else row["value"] >= bound)
+
+
+def test_bench_prints_its_targets_first():
+    figures = {
+        "campaign_fidelity": "fast",
+        "campaign_settings": "physics.rate_hz=500",
+        "physics_rate_hz": 1000.0,
+        "overhead_ratio": 2.5,
+        "realtime_factor": 60.0,
+        "campaign_runs_per_min_2_workers": 999.0,
+        "campaign_scaling_2_workers": 1.9,
+    }
+    lines = format_targets(judge_targets(figures), figures)
+    assert lines[0] == "targets:"
+    by_key = {line.split()[0]: line for line in lines[1:]}
+    assert by_key["overhead_ratio"].rstrip().endswith("NOT met")
+    assert "met  (exact, 1000 Hz)" in by_key["realtime_factor"]
+    assert "NOT met  (fast: physics.rate_hz=500)" in by_key["campaign_runs_per_min_2_workers"]
+    assert " - " in by_key["dask_vs_local"] and "not measured" in by_key["dask_vs_local"]
