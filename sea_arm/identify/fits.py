@@ -95,28 +95,27 @@ class StiffnessFit:
     r2: float
 
 
-def fit_stiffness(
-    found: list[Hold], design_deflection_rad: float, rng: np.random.Generator, replicates: int
-) -> StiffnessFit:
-    use = [
-        h for h in found if h.verdict == "held" and abs(h.spring_mean_rad) <= design_deflection_rad
-    ]
+def _hold_stiffness(
+    use: list[Hold],
+    response: np.ndarray,
+    too_few: str,
+    falling: str,
+    rng: np.random.Generator,
+    replicates: int,
+) -> tuple[Estimate, float, np.ndarray, np.ndarray, np.ndarray]:
+    """A stiffness [N m/rad] from holds at known torques: the inverse slope of ``response``
+    [rad] against the torque, least squares of the hold means, its interval a bootstrap over the
+    torque levels. Returns the estimate, the line's offset [rad], the bootstrap samples, the
+    torques and the residuals. ``too_few``/``falling``: the error when fewer than
+    MIN_STIFFNESS_HOLDS torque levels held, or the response falls as the torque grows."""
     if len({round(h.torque_nm, 6) for h in use}) < MIN_STIFFNESS_HOLDS:
-        raise MissingDataError(
-            f"Ks: {len(use)} holds with a known torque inside the design deflection (at least "
-            f"{MIN_STIFFNESS_HOLDS} different torques are needed: hang masses one at a time)"
-        )
+        raise MissingDataError(too_few)
     torque = np.array([h.torque_nm for h in use])
-    deflection = np.array([h.spring_mean_rad for h in use])
-    (slope, offset), slopes, residual = _line_bootstrap(torque, deflection, rng, replicates)
+    (slope, offset), slopes, residual = _line_bootstrap(torque, response, rng, replicates)
     if slope <= 0:
-        raise MissingDataError(
-            f"Ks: the deflection falls as the torque grows (slope {slope:.3g} "
-            "rad/N m): check the torque's sign convention"
-        )
+        raise MissingDataError(falling.format(slope=slope))
     samples = 1.0 / slopes[slopes > 0]
     low, high = _percentiles(samples)
-    r2 = 1.0 - float(residual @ residual) / float(((deflection - deflection.mean()) ** 2).sum())
     estimate = Estimate(
         1.0 / slope,
         low,
@@ -125,7 +124,28 @@ def fit_stiffness(
         "least squares of hold means, bootstrap over torque levels",
         len(use),
     )
-    return StiffnessFit(estimate, float(offset), samples, torque, deflection, r2)
+    return estimate, float(offset), samples, torque, residual
+
+
+def fit_stiffness(
+    found: list[Hold], design_deflection_rad: float, rng: np.random.Generator, replicates: int
+) -> StiffnessFit:
+    use = [
+        h for h in found if h.verdict == "held" and abs(h.spring_mean_rad) <= design_deflection_rad
+    ]
+    deflection = np.array([h.spring_mean_rad for h in use])
+    estimate, offset, samples, torque, residual = _hold_stiffness(
+        use,
+        deflection,
+        f"Ks: {len(use)} holds with a known torque inside the design deflection (at least "
+        f"{MIN_STIFFNESS_HOLDS} different torques are needed: hang masses one at a time)",
+        "Ks: the deflection falls as the torque grows (slope {slope:.3g} rad/N m): check the "
+        "torque's sign convention",
+        rng,
+        replicates,
+    )
+    r2 = 1.0 - float(residual @ residual) / float(((deflection - deflection.mean()) ** 2).sum())
+    return StiffnessFit(estimate, offset, samples, torque, deflection, r2)
 
 
 @dataclass(frozen=True)
@@ -146,32 +166,20 @@ def fit_servo(
     found: list[Hold], model: str, supply_v: float, rng: np.random.Generator, replicates: int
 ) -> ServoFit:
     use = [h for h in found if h.verdict == "held"]
-    if len({round(h.torque_nm, 6) for h in use}) < MIN_STIFFNESS_HOLDS:
-        raise MissingDataError(
-            f"servo holding stiffness: {len(use)} holds that held (at least "
-            f"{MIN_STIFFNESS_HOLDS} different torques are needed)"
-        )
-    torque = np.array([h.torque_nm for h in use])
     error = np.array([h.servo_error_mean_rad for h in use])
-    (slope, _), slopes, _ = _line_bootstrap(torque, error, rng, replicates)
-    if slope <= 0:
-        raise MissingDataError(
-            "servo holding stiffness: the servo's error does not follow the load"
-        )
-    samples = 1.0 / slopes[slopes > 0]
-    low, high = _percentiles(samples)
-    k = Estimate(
-        1.0 / slope,
-        low,
-        high,
-        "N m/rad",
-        "least squares of hold means, bootstrap over torque levels",
-        len(use),
+    k, _, _, torque, _ = _hold_stiffness(
+        use,
+        error,
+        f"servo holding stiffness: {len(use)} holds that held (at least "
+        f"{MIN_STIFFNESS_HOLDS} different torques are needed)",
+        "servo holding stiffness: the servo's error does not follow the load",
+        rng,
+        replicates,
     )
     p = Estimate(
         p_gain_of(k.value, model, supply_v),
-        p_gain_of(low, model, supply_v),
-        p_gain_of(high, model, supply_v),
+        p_gain_of(k.low, model, supply_v),
+        p_gain_of(k.high, model, supply_v),
         "register",
         f"holding stiffness with the {model}'s datasheet stall torque at {supply_v:g} V",
         len(use),
