@@ -198,11 +198,11 @@ class RotorArmature:
     def set_link_armature(self, link_index: int, inertia_kg_m2: float) -> None:
         """A thin disc of ``inertia_kg_m2`` about the joint axis added to its child link's own
         inertia: armature for a root joint (:meth:`is_root`), and the old way for a joint whose
-        spring is locked (rigid mode). A position
-        lock on the spring and a flywheel geared to the motor both act on the nearly massless
-        hub, and PyBullet's iterative solver then fails to hold the lock (the spring yields by
-        degrees); with the inertia on the hub it holds. The price: the hub's inertia also turns
-        with the joints upstream, as a real rotor's does not (documented in urdf/README.md)."""
+        spring is locked (rigid mode). A position lock on the spring and a flywheel geared to
+        the motor both act on the nearly massless hub, and PyBullet's iterative solver then
+        fails to hold the lock (the spring yields by degrees); with the inertia on the hub it
+        holds. The price there: the hub's inertia also turns with the joints upstream, as a
+        real rotor's does not (documented in urdf/README.md)."""
         cid, body = self.client_id, self.body_id
         info = pb.getDynamicsInfo(body, link_index, physicsClientId=cid)
         original = self._link_inertias.setdefault(link_index, tuple(info[2]))

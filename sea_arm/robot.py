@@ -510,10 +510,9 @@ class SeaRobot:
         """Each driven servo's reflected rotor inertia on its own joint only (armature): in
         PyBullet by a geared flywheel, or on its child link for a joint next to the fixed base
         (exact there, :meth:`RotorArmature.is_root`), in the Pinocchio model as
-        ``model.armature``. Held
-        joints are clamped. Where position locks are in use (a locked spring in
-        rigid mode, the clamped arm of single-joint mode), the servo's hub carries it instead:
-        PyBullet's solver cannot hold those locks next to a flywheel geared to a nearly
+        ``model.armature``. Held joints are clamped. Where position locks are in use (a locked
+        spring in rigid mode, the clamped arm of single-joint mode), the servo's hub carries it
+        instead: PyBullet's solver cannot hold those locks next to a flywheel geared to a nearly
         massless hub (see :meth:`RotorArmature.set_link_armature`)."""
         model = self.model
         inertia = {n: DYNAMIXEL[self.config.servos[n].model].armature_kg_m2 for n in self.servos}
