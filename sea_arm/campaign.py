@@ -72,6 +72,7 @@ ROW_METRICS = (
     "false_switches",
     "switch_count",
     "recovery_time_s",
+    "observed_after_release_s",
     "time_in_compensation_s",
     "hand_position_error_m",
     "any_nan",

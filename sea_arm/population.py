@@ -99,14 +99,30 @@ def verdict(metrics: dict) -> list[str]:
             failures.append(f"{name} spring beyond its design deflection ({peak:.1f} deg)")
     if not metrics["iso15066"]["within_limits"]:
         failures.append("contact force over the ISO/TS 15066 limit")
-    recovery = metrics["recovery_time_s"]
-    if recovery is None or recovery > RECOVERY_LIMIT_S:
-        failures.append(f"no return to the gesture within {RECOVERY_LIMIT_S} s ({recovery})")
+    recovery = recovery_failure(metrics)
+    if recovery:
+        failures.append(recovery)
     if sum(metrics["false_switches"].values()):
         failures.append(f"false switches {metrics['false_switches']}")
     if metrics["any_nan"]:
         failures.append("NaN in the log")
     return failures
+
+
+def recovery_failure(metrics: dict) -> str | None:
+    """Why the run fails the return-to-the-gesture criterion (None: it passes). A run that ends
+    before :data:`RECOVERY_LIMIT_S` after the release with the palm still off the gesture says
+    how long it looked, not that the arm never came back."""
+    recovery = metrics["recovery_time_s"]
+    if recovery is not None and recovery <= RECOVERY_LIMIT_S:
+        return None
+    observed = metrics.get("observed_after_release_s")
+    if recovery is None and observed is not None and observed < RECOVERY_LIMIT_S:
+        return (
+            f"no return to the gesture in the {observed:.2f} s the run went on after the "
+            f"release (the limit is {RECOVERY_LIMIT_S:g} s: a longer scenario.rest_s decides)"
+        )
+    return f"no return to the gesture within {RECOVERY_LIMIT_S:g} s ({recovery})"
 
 
 def peak_servo_load(metrics: dict) -> float:

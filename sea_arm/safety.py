@@ -17,7 +17,8 @@ a peak never comes from a sampled log, so it cannot under-read. Definitions:
   unload), ``tracking_rms_deg`` (arm vs reference where nobody touches and
   ``RELEASE_SETTLE_S`` after), ``joint_limit_violations`` (samples beyond the URDF limits);
 - ``recovery_time_s``: from the end of the contact until the palm is back within
-  ``RECOVERY_BAND_M`` of the nominal gesture's palm for good (None: never);
+  ``RECOVERY_BAND_M`` of the nominal gesture's palm for good (None: not within the run), and
+  ``observed_after_release_s``, how long the run went on after that release (None: no release);
 - ``hand_position_error_m``: palm vs handshake target at the instant the person grips.
 """
 
@@ -168,6 +169,7 @@ def safety_metrics(
     ends = np.flatnonzero(touching[:-1] & ~touching[1:])
     if len(ends):
         release = float(t[ends[-1] + 1])
+        metrics["observed_after_release_s"] = float(t[-1] - release)
         after = t >= release
         outside = after & (distance > RECOVERY_BAND_M)
         if not outside.any():
@@ -176,7 +178,7 @@ def safety_metrics(
             last = np.flatnonzero(outside)[-1]
             metrics["recovery_time_s"] = float(t[last + 1] - release) if last + 1 < len(t) else None
     else:
-        metrics["recovery_time_s"] = None
+        metrics["recovery_time_s"] = metrics["observed_after_release_s"] = None
     if grip_time_s is not None and target_m is not None:
         k = int(np.searchsorted(t, grip_time_s))
         k = min(k, len(t) - 1)

@@ -24,7 +24,7 @@ import math
 from dataclasses import dataclass, field
 
 from .config import servo_max_torque_nm
-from .population import RECOVERY_LIMIT_S
+from .population import recovery_failure
 from .safety import OVERLOAD_MIN_S
 
 JOINT_ROWS = (  # (metric key, label with unit)
@@ -125,9 +125,9 @@ def judge(metrics: dict, config: dict) -> Verdict:
     if "recovery_time_s" in metrics and "gesture_marks_s" in metrics and touched:
         # (a gesture nobody touched has nothing to recover from)
         checked.append("gesture")
-        recovery = metrics["recovery_time_s"]
-        if recovery is None or recovery > RECOVERY_LIMIT_S:
-            failures.append(f"no return to the gesture within {RECOVERY_LIMIT_S:g} s")
+        recovery = recovery_failure(metrics)
+        if recovery:
+            failures.append(recovery)
     if "any_nan" in metrics:
         checked.append("numerics")
         if metrics["any_nan"]:

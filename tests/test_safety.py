@@ -116,3 +116,27 @@ def test_recovery_time_from_the_palm_back_within_two_cm(robot):
     m = safety_metrics(log, robot, "hand", grip_time_s=1.0, target_m=(0.0, -0.2, 0.53))
     assert m["recovery_time_s"] == pytest.approx(0.5)
     assert m["hand_position_error_m"] == pytest.approx(0.0, abs=0.002)  # zero pose: palm there
+
+
+def test_a_run_that_ends_off_the_gesture_says_how_long_it_looked(robot):
+    """Off the gesture at the last sample: no recovery; the verdict names the window when it is
+    shorter than the limit (the arm may still have come back) and the limit when it is not."""
+    from sea_arm.population import RECOVERY_LIMIT_S, recovery_failure
+    from sea_arm.verdict import judge
+
+    log = synthetic_log(robot)  # released at 2.0 s, the log ends at 3.99 s
+    log["elbow.motor_rad"][log["time_s"] >= 1.5] = math.radians(10.0)  # never back
+    m = safety_metrics(log, robot, "hand")
+    assert m["recovery_time_s"] is None
+    assert m["observed_after_release_s"] == pytest.approx(1.99)
+    assert "in the 1.99 s the run went on after the release" in recovery_failure(m)
+    assert any("1.99 s" in f for f in judge(m | {"gesture_marks_s": {}}, {}).failures)
+    longer = synthetic_log(robot, n=int((2.0 + RECOVERY_LIMIT_S) / DT) + 50)
+    longer["elbow.motor_rad"][longer["time_s"] >= 1.5] = math.radians(10.0)
+    m = safety_metrics(longer, robot, "hand")
+    assert recovery_failure(m) == f"no return to the gesture within {RECOVERY_LIMIT_S:g} s (None)"
+    # back in time: passes; the default handshake looks past the limit
+    assert recovery_failure({"recovery_time_s": 0.5, "observed_after_release_s": 1.0}) is None
+    from sea_arm.scenarios.social import HandshakeParams
+
+    assert HandshakeParams().return_s + HandshakeParams().rest_s > RECOVERY_LIMIT_S

@@ -91,7 +91,9 @@ class HandshakeParams(PersonParams):
     pre_contact_s: float = 0.3  # the robot holds the pose before the person grips [s]
     contact_s: float = 1.96
     return_s: float = 0.75
-    rest_s: float = 2.0  # after the return; recovery is measured here [s]
+    # after the return; recovery is measured here: with return_s, 3.25 s after the release, past
+    # the 3 s the verdict allows for the return to the gesture (population.RECOVERY_LIMIT_S) [s]
+    rest_s: float = 2.5
     # > 0: the run ends once the arm has been settled this long in the rest (SettleStop); the
     # campaigns' fast fidelity uses it [s]
     settle_stop_s: float = 0.0
