@@ -128,39 +128,47 @@ class InteractionEstimator:
 
     def reset(self, q: np.ndarray | None = None) -> None:
         nv = self.model.model.nv
-        self.last_q = None if q is None else q.copy()
-        self.velocity = np.zeros(nv)
-        self.acceleration = np.zeros(nv)
+        self.last_q = None if q is None else [float(x) for x in q]
+        # the filtered velocity [rad/s] and acceleration [rad/s^2] of every dof (lists: a
+        # controller period filters six numbers, where numpy's per-call cost dominates)
+        self.velocity = [0.0] * nv
+        self.acceleration = [0.0] * nv
 
-    def estimate(self, q_measured: np.ndarray) -> dict[str, float]:
-        """``{SEA name: tau_int [N m]}`` at the measured configuration ``q_measured`` [rad]."""
-        if self.cfg.inertial:
-            if self.last_q is not None:
-                raw_v = (q_measured - self.last_q) / self.dt_s
-                new_v = self.velocity + self.alpha * (raw_v - self.velocity)
-                raw_a = (new_v - self.velocity) / self.dt_s
-                self.acceleration += self.alpha * (raw_a - self.acceleration)
-                self.velocity = new_v
-            self.last_q = q_measured.copy()
-            load = self.model.rnea(q_measured, self.velocity, self.acceleration)
-        elif self.cfg.gravity:
-            load = self.model.gravity(q_measured)
-        else:
-            load = None
-        deflections = q_measured.tolist()
-        loads = load.tolist() if load is not None else None
+    def estimate(self, q_measured) -> dict[str, float]:
+        """``{SEA name: tau_int [N m]}`` at the measured configuration ``q_measured`` [rad] (a
+        sequence in Pinocchio's dof order)."""
+        q = q_measured.tolist() if isinstance(q_measured, np.ndarray) else list(q_measured)
+        cfg = self.cfg
         statics = None
-        if self.cfg.inertial and len(self.inertial_seas) < len(self.spring_v):
-            statics = self.model.gravity(q_measured).tolist()  # for SEAs without the term
+        if cfg.inertial:
+            last = self.last_q
+            if last is not None:
+                dt, alpha = self.dt_s, self.alpha
+                vel, acc = self.velocity, self.acceleration
+                for i, (x, x0, v0, a0) in enumerate(zip(q, last, vel, acc, strict=True)):
+                    v = v0 + alpha * ((x - x0) / dt - v0)
+                    acc[i] = a0 + alpha * ((v - v0) / dt - a0)
+                    vel[i] = v
+            self.last_q = q
+            q_array = np.array(q)
+            loads = self.model.rnea(
+                q_array, np.array(self.velocity), np.array(self.acceleration)
+            ).tolist()
+            if len(self.inertial_seas) < len(self.spring_v):
+                statics = self.model.gravity(q_array).tolist()  # for SEAs without the term
+        elif cfg.gravity:
+            loads = self.model.gravity(np.array(q)).tolist()
+        else:
+            loads = None
         out = {}
         for name, v in self.spring_v.items():
             spring = self.springs[name]
-            tau = -spring.torque(deflections[v], 0.0)
+            tau = -spring.torque(q[v], 0.0)
             if statics is not None and name not in self.inertial_seas:
                 out[name] = tau + statics[v]
                 continue
-            if self.cfg.inertial:  # tau_spring = -Ks theta - c theta_dot: its damping part
-                tau += spring.damping_nm_s_per_rad * float(self.velocity[v])
+            if cfg.inertial:  # tau_spring = -Ks theta - c theta_dot: its damping part
+                tau += spring.damping_nm_s_per_rad * self.velocity[v]
             if loads is not None:
                 tau += loads[v]
             out[name] = tau

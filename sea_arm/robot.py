@@ -687,7 +687,7 @@ class SeaRobot:
         # dof_names is Pinocchio's order, so the readings are the configuration vector itself
         values = self._read_all(states)
         self._last_values = values
-        tau = self.estimator.estimate(np.array(values))
+        tau = self.estimator.estimate(values)
         readings = {}
         for sea, motor_v, spring_v in self._sea_v:
             readings[sea] = JointReading(values[motor_v], values[spring_v], tau[sea])
