@@ -1,0 +1,47 @@
+"""sea-arm: series elastic actuators for social-robot arms in PyBullet.
+
+The public API, by what it is for:
+
+- attach SEA behaviour to your own PyBullet body: :func:`seaify`, :func:`attach`,
+  :class:`SeaRobot`, :class:`RobotModel`;
+- run the scenarios: :func:`build_config`, :func:`run_scenario`, :class:`Simulation`;
+- the models: :class:`SpringModel`, :class:`DynamixelServo`, :class:`InteractionEstimator`,
+  :func:`hybrid_step` (with :class:`HybridParams`, :class:`HybridState`, :class:`HybridInputs`);
+- errors: :class:`SeaArmError` (base), :class:`ConfigError`, :class:`ModelError`.
+"""
+
+from ._quiet import import_pybullet_quietly
+
+import_pybullet_quietly()
+
+from .attach import attach  # noqa: E402
+from .controller import HybridInputs, HybridParams, HybridState, hybrid_step  # noqa: E402
+from .errors import ConfigError, ModelError, SeaArmError  # noqa: E402
+from .estimator import InteractionEstimator  # noqa: E402
+from .model import RobotModel  # noqa: E402
+from .robot import SeaRobot  # noqa: E402
+from .runner import build_config, run_scenario  # noqa: E402
+from .seaify import seaify  # noqa: E402
+from .servo import DynamixelServo  # noqa: E402
+from .simulation import Simulation  # noqa: E402
+from .spring import SpringModel  # noqa: E402
+
+__all__ = [
+    "ConfigError",
+    "DynamixelServo",
+    "HybridInputs",
+    "HybridParams",
+    "HybridState",
+    "InteractionEstimator",
+    "ModelError",
+    "RobotModel",
+    "SeaArmError",
+    "SeaRobot",
+    "Simulation",
+    "SpringModel",
+    "attach",
+    "build_config",
+    "hybrid_step",
+    "run_scenario",
+    "seaify",
+]

@@ -1,0 +1,189 @@
+"""``identify(recording)``: every fit the recording allows, and the fitted model run back over it.
+
+The fits are independent where they can be (Ks and the servo's holding stiffness from the same
+holds, the cap from the load test), and the damping uses Ks. What a recording cannot give is
+listed in ``missing`` with what to record for it, never guessed. The identified model is then
+run over the recording's own goals and hung torques (:mod:`sea_arm.lumped`: the servo's rotor
+with the datasheet's reflected inertia, the output with the ring-down's inertia) so the figure
+and ``replay_rms`` show how well it reproduces what was measured.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..config import ServoConfig
+from ..lumped import LumpedSea
+from ..presets import DYNAMIXEL, REGISTER_FULL_SCALE
+from ..servo import DynamixelServo
+from ..spring import SpringModel
+from .fits import (
+    Estimate,
+    MissingDataError,
+    ServoFit,
+    StiffnessFit,
+    fit_cap,
+    fit_servo,
+    fit_stiffness,
+)
+from .recording import Recording
+from .ringdown import DampingFit, fit_damping
+from .windows import Hold, Release, holds, releases
+
+REPLICATES = 200  # bootstrap replicates of the damping fit (the line fits take 10x as many)
+REPLAY_STEP_S = 5e-4  # integration step of the replay [s]: stable on the spring's hard stop
+
+
+@dataclass
+class Identification:
+    recording: Recording
+    holds: list[Hold]
+    releases: list[Release]
+    stiffness: StiffnessFit | None = None
+    servo: ServoFit | None = None
+    cap: Estimate | None = None
+    damping: DampingFit | None = None
+    missing: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+    replay: dict | None = None  # time, simulated servo and spring angles [s, rad]
+    replay_rms_deg: dict | None = None
+
+    @property
+    def stall_torque_nm(self) -> float:
+        facts = self.recording.facts
+        return DYNAMIXEL[facts.servo_model].at_supply(facts.supply_v)[0]
+
+    def torque_limit_register(self) -> int | None:
+        """The Torque Limit register nearest the fitted cap (datasheet stall torque)."""
+        if self.cap is None:
+            return None
+        value = round(self.cap.value / self.stall_torque_nm * REGISTER_FULL_SCALE)
+        return int(min(max(value, 1), REGISTER_FULL_SCALE))
+
+    def p_gain_register(self) -> int | None:
+        if self.servo is None:
+            return None
+        return int(min(max(round(self.servo.p_gain.value), 1), 254))
+
+
+def identify(rec: Recording, seed: int = 0, replicates: int = REPLICATES) -> Identification:
+    """Fit what ``rec`` allows; all randomness from ``numpy.random.default_rng(seed)``."""
+    rng = np.random.default_rng(seed)
+    found = holds(rec)
+    out = Identification(rec, found, releases(rec, found))
+    facts = rec.facts
+    if rec.true_angles:
+        out.warnings.append(
+            "the log holds the simulator's true angles, not sensor readings "
+            "(run bench-identify, or record readings on hardware)"
+        )
+    if rec.applied_torque_nm is None:
+        out.missing.append(
+            "Ks, servo stiffness, cap and damping: no applied torque in the "
+            "recording (add an applied_torque_nm or mass_g column)"
+        )
+        return out
+    line_replicates = 10 * replicates
+    try:
+        out.stiffness = fit_stiffness(found, facts.design_deflection_rad, rng, line_replicates)
+    except MissingDataError as why:
+        out.missing.append(str(why))
+    try:
+        out.servo = fit_servo(found, facts.servo_model, facts.supply_v, rng, line_replicates)
+    except MissingDataError as why:
+        out.missing.append(str(why))
+    try:
+        out.cap, warnings = fit_cap(found)
+        out.warnings += warnings
+    except MissingDataError as why:
+        out.missing.append(str(why))
+    if out.stiffness is None:
+        out.missing.append("damping: needs Ks")
+    else:
+        try:
+            out.damping = fit_damping(
+                rec, out.releases, out.stiffness, facts.design_deflection_rad, rng, replicates
+            )
+            if out.damping.samples_per_decay < 5.0:
+                out.warnings.append(
+                    f"damping: only {out.damping.samples_per_decay:.1f} samples per decay time; "
+                    "record faster or add inertia to the output"
+                )
+        except MissingDataError as why:
+            out.missing.append(str(why))
+    if out.stiffness and out.servo and out.cap and out.damping:
+        out.replay = replay(out)
+        t = out.replay["time_s"]
+        servo_err = np.interp(rec.time_s, t, out.replay["servo_rad"]) - rec.servo_rad
+        spring_err = np.interp(rec.time_s, t, out.replay["spring_rad"]) - rec.spring_rad
+        out.replay_rms_deg = {
+            "servo_deg": float(np.degrees(np.sqrt(np.mean(servo_err**2)))),
+            "spring_deg": float(np.degrees(np.sqrt(np.mean(spring_err**2)))),
+        }
+    return out
+
+
+def identified_servo(ident: Identification) -> DynamixelServo:
+    """The servo as fitted: its registers' nearest values, then its continuous P and cap."""
+    facts = ident.recording.facts
+    cfg = ServoConfig(
+        model=facts.servo_model,
+        supply_v=facts.supply_v,
+        torque_limit=ident.torque_limit_register(),
+        p_gain=ident.p_gain_register(),
+    )
+    servo = DynamixelServo(cfg, -math.inf, math.inf, quantised=True, dt_s=REPLAY_STEP_S)
+    servo.kp = ident.servo.p_gain.value / 8.0  # protocol 1.0: Kp = P/8
+    servo.max_torque_nm = ident.cap.value
+    return servo
+
+
+def identified_spring(ident: Identification) -> SpringModel:
+    facts = ident.recording.facts
+    ks = ident.stiffness.ks.value
+    return SpringModel(
+        ks,
+        ident.damping.damping.value,
+        facts.hard_stop_rad,
+        ks * facts.hard_stop_stiffness_ratio,
+        facts.design_deflection_rad,
+    )
+
+
+def replay(ident: Identification) -> dict:
+    """The identified actuator driven by the recording's goals and hung torques (both held
+    between samples), from rest at the first sample; returns time, servo angle and spring
+    encoder reading (deflection plus the fitted zero) [s, rad]."""
+    rec = ident.recording
+    facts = rec.facts
+    servo = identified_servo(ident)
+    offset = ident.stiffness.offset_rad
+    sea = LumpedSea(
+        servo,
+        identified_spring(ident),
+        DYNAMIXEL[facts.servo_model].armature_kg_m2,
+        ident.damping.output_inertia_kg_m2,
+    )
+    sea.reset(rec.servo_rad[0], rec.servo_rad[0] + rec.spring_rad[0] - offset)
+    t_out, servo_out, spring_out = [], [], []
+    t = float(rec.time_s[0])
+    torque = rec.applied_torque_nm
+    for k in range(len(rec.time_s)):
+        end = float(rec.time_s[k + 1]) if k + 1 < len(rec.time_s) else t + REPLAY_STEP_S
+        servo.set_goal(float(rec.goal_rad[k]))
+        t_out.append(t)
+        servo_out.append(sea.motor_rad)
+        spring_out.append(sea.deflection_rad + offset)
+        external = float(torque[k])
+        while t < end - 1e-12:
+            step = min(REPLAY_STEP_S, end - t)
+            sea.step(step, external)
+            t += step
+    return {
+        "time_s": np.array(t_out),
+        "servo_rad": np.array(servo_out),
+        "spring_rad": np.array(spring_out),
+    }

@@ -1,0 +1,113 @@
+"""Results folders that are written whole, never through a planted link, and never mixed.
+
+- :func:`staged_folder`: a run writes into a fresh temporary folder beside ``--out``; the old
+  results are replaced only when the new ones are complete, so a refused or failed run leaves
+  the folder exactly as it was and nothing of an earlier run lingers.
+- :func:`write_atomic`: a file written to a temporary name and renamed over the old one (a
+  reader never sees half a file; a symlink in its place is replaced, its target untouched).
+- :func:`read_inside`: a file read only if it is a regular file inside its folder (a symlink to
+  ``/etc/passwd`` planted among a run's figures is refused, not embedded).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import stat
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+from .errors import ConfigError
+
+
+def check_out_folder(out: Path, key: str = "--out") -> None:
+    """Refuse, in one line, an output folder that cannot hold results: a symlink, an existing
+    file, or a path whose parent cannot be created."""
+    if out.is_symlink():
+        raise ConfigError(key, str(out), "a folder, not a symlink (results are never written "
+                          "through a link)")  # fmt: skip
+    if out.exists() and not out.is_dir():
+        raise ConfigError(key, str(out), "a folder (an existing file has this name)")
+    parent = out.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ConfigError(key, str(out), f"a folder that can be created ({err.strerror})") from None
+    if not os.access(parent, os.W_OK | os.X_OK) or not _can_create_in(parent):
+        raise ConfigError(key, str(out), f"a folder in a writable place ({parent} is not)")
+
+
+def _can_create_in(parent: Path) -> bool:
+    """Whether a folder can be made in ``parent`` (``os.access`` says yes for root in /proc)."""
+    try:
+        probe = tempfile.mkdtemp(prefix=".sea-arm-probe-", dir=parent)
+    except OSError:
+        return False
+    os.rmdir(probe)
+    return True
+
+
+@contextlib.contextmanager
+def staged_folder(out: Path, key: str = "--out") -> Iterator[Path]:
+    """Yield a fresh, empty folder beside ``out``; on success it replaces ``out`` (the old
+    results are removed only then), on any error it is removed and ``out`` is untouched."""
+    out = Path(out)
+    check_out_folder(out, key)
+    try:
+        stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.new-", dir=out.parent))
+    except OSError as err:
+        raise ConfigError(key, str(out), f"a folder that can be written ({err.strerror})") from None
+    try:
+        yield stage
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    old = None
+    if out.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
+        os.rmdir(old)
+        os.rename(out, old)
+    os.rename(stage, out)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def write_atomic(path: Path, data: str | bytes) -> None:
+    """Write ``data`` to ``path`` whole: a temporary file in the same folder, synced, renamed."""
+    path = Path(path)
+    raw = data.encode() if isinstance(data, str) else data
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(raw)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def refuse_link(path: Path, key: str) -> None:
+    """One-line refusal of a symlink where sea-arm writes or reads its own files."""
+    if Path(path).is_symlink():
+        raise ConfigError(key, str(path), "a regular file or folder, not a symlink")
+
+
+def read_inside(path: Path, folder: Path, key: str = "report") -> bytes:
+    """The bytes of ``path`` if it is a regular file inside ``folder`` (no symlink on the way)."""
+    path, folder = Path(path), Path(folder)
+    refuse_link(path, key)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
+    except OSError as err:
+        raise ConfigError(key, str(path), f"a readable file ({err.strerror})") from None
+    with os.fdopen(fd, "rb") as handle:
+        if not stat.S_ISREG(os.fstat(handle.fileno()).st_mode):
+            raise ConfigError(key, str(path), "a regular file")
+        if folder.resolve() not in path.resolve().parents:
+            raise ConfigError(key, str(path), f"a file inside {folder}")
+        return handle.read()

@@ -1,0 +1,103 @@
+"""The arm's outer points: where on each link a contact with a person can happen first.
+
+We do not model where the person stands, so every link that has a collision shape (the parts
+PyBullet lets touch anything: on the social arm the upper-arm tube, the forearm and the hand)
+is represented by the outer points of its shapes: a box's 8 corners, a cylinder's two end rims
+(``RIM_POINTS`` each), a sphere's 6 poles and 8 diagonals. A rigid body's point velocity is an
+affine function of the point, so its speed is convex in the point and its largest value over a
+convex shape is reached at an extreme point: the corners and rims bound the speed of every
+point of the link (a rim's 12 samples miss its exact maximum by at most 3.4 % of
+:math:`r|\\omega|`). Links without a collision shape (the shoulder bracket and the servo
+bodies near the shoulder axes) are left out; so is the fixed torso.
+"""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+RIM_POINTS = 12  # samples per cylinder rim (30 deg apart)
+
+
+@dataclass(frozen=True)
+class LinkPoints:
+    """The outer points of one link, in its URDF frame [m]."""
+
+    link: str
+    points_m: np.ndarray  # (k, 3)
+
+
+def _rotation_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """URDF's fixed-axis roll-pitch-yaw: R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    cr, sr, cp, sp, cy, sy = (
+        math.cos(roll),
+        math.sin(roll),
+        math.cos(pitch),
+        math.sin(pitch),
+        math.cos(yaw),
+        math.sin(yaw),
+    )
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def _shape_points(geometry: ET.Element) -> np.ndarray | None:
+    """Outer points of one URDF geometry in its own frame, or None for a mesh."""
+    box = geometry.find("box")
+    if box is not None:
+        half = np.array([float(v) for v in box.get("size").split()]) / 2.0
+        signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+        return signs * half
+    cylinder = geometry.find("cylinder")
+    if cylinder is not None:  # along its own z
+        radius, length = float(cylinder.get("radius")), float(cylinder.get("length"))
+        angles = np.arange(RIM_POINTS) * 2.0 * math.pi / RIM_POINTS
+        rim = np.stack([radius * np.cos(angles), radius * np.sin(angles)], axis=-1)
+        return np.concatenate(
+            [np.column_stack([rim, np.full(RIM_POINTS, z)]) for z in (-length / 2, length / 2)]
+        )
+    sphere = geometry.find("sphere")
+    if sphere is not None:
+        radius = float(sphere.get("radius"))
+        poles = np.concatenate([np.eye(3), -np.eye(3)])
+        diagonals = np.array(
+            [[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
+        ) / math.sqrt(3.0)
+        return radius * np.concatenate([poles, diagonals])
+    return None
+
+
+def outer_points(urdf_path: str | Path, moving_links: set[str]) -> list[LinkPoints]:
+    """The outer points of every link in ``moving_links`` that has a box, cylinder or sphere
+    collision shape, in URDF order (mesh shapes are skipped: no closed form)."""
+    robot = ET.parse(urdf_path).getroot()
+    out = []
+    for link in robot.iter("link"):
+        name = link.get("name")
+        if name not in moving_links:
+            continue
+        points = []
+        for collision in link.findall("collision"):
+            geometry = collision.find("geometry")
+            local = _shape_points(geometry) if geometry is not None else None
+            if local is None:
+                continue
+            origin = collision.find("origin")
+            xyz = np.zeros(3)
+            rotation = np.eye(3)
+            if origin is not None:
+                xyz = np.array([float(v) for v in origin.get("xyz", "0 0 0").split()])
+                rotation = _rotation_rpy(*[float(v) for v in origin.get("rpy", "0 0 0").split()])
+            points.append(local @ rotation.T + xyz)
+        if points:
+            out.append(LinkPoints(name, np.concatenate(points)))
+    return out

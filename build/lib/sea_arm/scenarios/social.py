@@ -1,0 +1,592 @@
+"""The arm's social scenarios: ``handshake``, ``handshake-tug``, ``wave``, ``wave-bump``,
+``wave-hold``. A threshold-switching controller runs on every SEA joint; the metrics are
+:mod:`sea_arm.safety`'s.
+
+Defaults and their sources:
+
+- handshake timing: reach 0.92 s, contact 1.96 s, return 0.75 s, main shake 1.3 s (Cabibihan et
+  al., Front. Robot. AI 2022); partners synchronise near 4 Hz (Melnyk, Borysenko & Henaff, AIM
+  2014); the shake amplitude (a few cm) and the target height are modelling choices;
+- the hand's endpoint impedance: stiffness 200-1000 N/m, damping 5-30 N s/m (Mussa-Ivaldi et al.
+  1985; Tsuji et al. 1995): defaults 400 N/m and 15 N s/m;
+- the bump: a lower-arm capsule with the ISO/TS 15066 effective mass 2 kg and spring constant
+  40 N/mm;
+- the wave: about 1 Hz, three cycles (a modelling choice for a friendly wave);
+- power and force limiting (:mod:`sea_arm.pfl`, the ``pfl`` metrics): the body regions each
+  scenario's person can meet are a modelling choice: a handshake meets the person's hand and
+  lower arm, a wave a person standing in front of it (hand, lower and upper arm, chest). No
+  scenario declares the face: ISO/TS 15066 allows no transient contact with it, so power and
+  force limiting can never clear a gesture near a face (``sea-arm pfl SCENARIO --region face``
+  shows the rule failing); such a gesture needs to keep clear of it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..config import Config, _check
+from ..gestures import GestureTrajectory, check_speeds, shared_arm_ik
+from ..human import ZERO, BumpBody, HandCoupling, hand_tug, pull_profile, shake_motion
+from ..pfl import PflSpec, pfl_metrics
+from ..safety import ISO_BODY_MODEL, RECOVERY_BAND_M, RELEASE_SETTLE_S, safety_metrics
+from ..simulation import Recorder, Simulation
+from . import Scenario, ScenarioResult, register
+
+# At gesture speed the shoulder's inertial torque reads as a push with a gravity-only estimate
+# (0.60 N m in the untouched wave: 5 false switches at a 0.5 N m threshold). The estimator's
+# inertial term, on angles low-pass filtered at 5 Hz, brings the untouched wave to 0.37 N m and
+# the untouched handshake to 0.54 N m (at 10 Hz the differentiated encoder noise is larger than
+# the effect); the shoulder's threshold is 0.7 N m (presets.py).
+ARM_DEFAULTS = {"estimator": {"inertial": True, "velocity_filter_hz": 5.0}}
+
+REST_DEG = {"shoulder_pitch": 5.0, "shoulder_roll": 5.0, "upper_arm_yaw": 0.0, "elbow": 15.0}
+HANDSHAKE_SEED = {"shoulder_pitch": 0.4, "shoulder_roll": 0.1, "upper_arm_yaw": 0.0, "elbow": 1.2}
+WAVE_SEED_DEG = {
+    "shoulder_pitch": 30.0,
+    "shoulder_roll": 60.0,
+    "upper_arm_yaw": 0.0,
+    "elbow": 100.0,
+}
+FOREARM_GRIP_M = (0.0, 0.0, -0.12)  # where a person grabs the forearm, in its frame [m]
+
+# physical ranges of the person's parameters (refused outside them)
+GRIP_STIFFNESS_RANGE = (100.0, 3000.0)  # [N/m]
+GRIP_DAMPING_RANGE = (1.0, 80.0)  # [N s/m]
+SHAKE_FREQUENCY_RANGE = (0.5, 8.0)  # [Hz]
+SHAKE_AMPLITUDE_RANGE = (0.0, 0.10)  # [m]
+TUG_FORCE_MAX_N = 100.0
+TUG_KINDS = ("force", "hand")
+
+
+def _in(key, value, bounds, unit):
+    _check(
+        bounds[0] <= value <= bounds[1],
+        key,
+        value,
+        f"within the physical range {bounds[0]}-{bounds[1]} {unit}",
+    )
+
+
+@dataclass(frozen=True)
+class PersonParams:
+    grip_stiffness_n_per_m: float = 400.0
+    grip_damping_n_s_per_m: float = 15.0
+    grasp_s: float = 0.15  # grip ramp [s] (modelling choice)
+    release_s: float = 0.15
+
+    def check_person(self):
+        _in("grip_stiffness_n_per_m", self.grip_stiffness_n_per_m, GRIP_STIFFNESS_RANGE, "N/m")
+        _in("grip_damping_n_s_per_m", self.grip_damping_n_s_per_m, GRIP_DAMPING_RANGE, "N s/m")
+        for name in ("grasp_s", "release_s"):
+            _check(getattr(self, name) > 0, name, getattr(self, name), "must be > 0")
+
+
+@dataclass(frozen=True)
+class HandshakeParams(PersonParams):
+    target_m: tuple[float, float, float] = (0.30, -0.20, 0.85)  # palm, world [m]
+    reach_s: float = 0.92
+    pre_contact_s: float = 0.3  # the robot holds the pose before the person grips [s]
+    contact_s: float = 1.96
+    return_s: float = 0.75
+    # after the return; recovery is measured here: with return_s, 3.25 s after the release, past
+    # the 3 s the verdict allows for the return to the gesture (population.RECOVERY_LIMIT_S) [s]
+    rest_s: float = 2.5
+    # > 0: the run ends once the arm has been settled this long in the rest (SettleStop); the
+    # campaigns' fast fidelity uses it [s]
+    settle_stop_s: float = 0.0
+    shake_frequency_hz: float = 4.0
+    shake_amplitude_m: float = 0.02
+    shake_duration_s: float = 1.3
+    shake_delay_s: float = 0.25  # from the grip to the start of the shake [s]
+    tug_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)  # world axes [N]
+    tug_start_s: float = 0.4  # after the grip [s]
+    tug_rise_s: float = 0.2
+    tug_hold_s: float = 0.6
+    tug_release_s: float = 0.2
+    # "force": the tug is a force source, whatever the arm does (the worst case); "hand": the
+    # person's hand moves towards where the tug would take a rigid arm (tug / grip stiffness)
+    # and pulls through its impedance, so an arm that yields feels less
+    tug_kind: str = "force"
+
+    def __post_init__(self):
+        self.check_person()
+        _check(self.tug_kind in TUG_KINDS, "tug_kind", self.tug_kind, "force or hand")
+        for name in ("reach_s", "contact_s", "return_s", "tug_rise_s", "tug_release_s"):
+            _check(getattr(self, name) > 0, name, getattr(self, name), "must be > 0")
+        for name in ("pre_contact_s", "rest_s", "shake_delay_s", "tug_start_s", "tug_hold_s",
+                     "settle_stop_s"):  # fmt: skip
+            _check(getattr(self, name) >= 0, name, getattr(self, name), "must be >= 0")
+        _in("shake_frequency_hz", self.shake_frequency_hz, SHAKE_FREQUENCY_RANGE, "Hz")
+        _in("shake_amplitude_m", self.shake_amplitude_m, SHAKE_AMPLITUDE_RANGE, "m")
+        _check(
+            self.shake_delay_s + self.shake_duration_s <= self.contact_s,
+            "shake_duration_s",
+            self.shake_duration_s,
+            "so that shake_delay_s + shake_duration_s <= contact_s",
+        )
+        _check(
+            math.dist(self.tug_force_n, (0, 0, 0)) <= TUG_FORCE_MAX_N,
+            "tug_force_n",
+            list(self.tug_force_n),
+            f"at most {TUG_FORCE_MAX_N} N (a person's pull)",
+        )
+        end = self.tug_start_s + self.tug_rise_s + self.tug_hold_s + self.tug_release_s
+        _check(
+            end <= self.contact_s or not any(self.tug_force_n),
+            "tug_start_s",
+            self.tug_start_s,
+            "so that the tug ends within contact_s",
+        )
+
+
+@dataclass(frozen=True)
+class HandshakeTugParams(HandshakeParams):
+    # a firm pull towards the person and down, 5.8 N: about 1.3 N m at the elbow, six times its
+    # threshold and more than its MX-28 can hold (the rigid arm's elbow servo saturates)
+    tug_force_n: tuple[float, float, float] = (5.0, 0.0, -3.0)
+
+
+@dataclass(frozen=True)
+class WaveParams(PersonParams):
+    center_m: tuple[float, float, float] = (0.12, -0.34, 1.25)  # raised palm, world [m]
+    side_m: float = 0.05  # palm excursion to each side [m]
+    frequency_hz: float = 1.0
+    cycles: int = 3
+    raise_s: float = 1.2
+    lower_s: float = 1.2
+    rest_s: float = 2.0
+    # the person: "hold" grabs the forearm, "bump" knocks into it, "" nobody
+    hold_start_s: float = 1.0  # after the wave starts [s]
+    hold_duration_s: float = 1.0
+    bump_at_s: float = 1.0  # when the bump reaches the forearm, after the wave starts [s]:
+    # mid-swing, where the forearm moves fastest
+    bump_speed_m_s: float = 0.5  # the person's arm [m/s]
+    bump_mass_kg: float = ISO_BODY_MODEL["lower arm"][1]
+    bump_stiffness_n_per_m: float = ISO_BODY_MODEL["lower arm"][0]
+
+    def __post_init__(self):
+        self.check_person()
+        _check(0 < self.side_m <= 0.15, "side_m", self.side_m, "in (0, 0.15] m")
+        _check(self.cycles >= 1, "cycles", self.cycles, "an integer >= 1")
+        _in("frequency_hz", self.frequency_hz, (0.1, 3.0), "Hz")
+        for name in ("raise_s", "lower_s", "hold_duration_s"):
+            _check(getattr(self, name) > 0, name, getattr(self, name), "must be > 0")
+        _in("bump_speed_m_s", self.bump_speed_m_s, (0.0, 3.0), "m/s")
+        _in("bump_mass_kg", self.bump_mass_kg, (0.1, 40.0), "kg")
+        _check(
+            self.bump_stiffness_n_per_m > 0,
+            "bump_stiffness_n_per_m",
+            self.bump_stiffness_n_per_m,
+            "must be > 0",
+        )
+
+
+def _handshake_slowed(p: HandshakeParams, scale: float) -> dict[str, float]:
+    """The robot's reach and return with every speed x ``scale``; the person's grip, shake and
+    tug keep their own timing (the arm is held still while gripped)."""
+    return {"reach_s": p.reach_s / scale, "return_s": p.return_s / scale}
+
+
+def _wave_slowed(p: WaveParams, scale: float) -> dict[str, float]:
+    """The wave with every speed x ``scale`` (its moves longer, its frequency lower, the same
+    poses); the person's hold or bump comes at the same phase of the wave."""
+    return {
+        "raise_s": p.raise_s / scale,
+        "lower_s": p.lower_s / scale,
+        "frequency_hz": p.frequency_hz * scale,
+        "hold_start_s": p.hold_start_s / scale,
+        "bump_at_s": p.bump_at_s / scale,
+    }
+
+
+HANDSHAKE_REGIONS = ("hand", "lower_arm")
+WAVE_REGIONS = ("hand", "lower_arm", "upper_arm", "chest")
+HANDSHAKE_PFL = PflSpec(HANDSHAKE_REGIONS, "hand", False, _handshake_slowed)  # the grip
+HANDSHAKE_NOMINAL_PFL = PflSpec(HANDSHAKE_REGIONS, None, False, _handshake_slowed)
+WAVE_PFL = PflSpec(WAVE_REGIONS, None, False, _wave_slowed)
+WAVE_HOLD_PFL = PflSpec(WAVE_REGIONS, "lower_arm", False, _wave_slowed)  # a held forearm
+WAVE_BUMP_PFL = PflSpec(WAVE_REGIONS, "lower_arm", True, _wave_slowed)  # an impact
+
+
+def _rest() -> dict[str, float]:
+    return {name: math.radians(v) for name, v in REST_DEG.items()}
+
+
+def handshake_pose(sim: Simulation, p: HandshakeParams) -> dict[str, float]:
+    """The arm angles that put the palm at the handshake target (placo IK)."""
+    return shared_arm_ik(sim.model).solve(p.target_m, HANDSHAKE_SEED, "scenario.target_m")
+
+
+def handshake_trajectory(
+    sim: Simulation,
+    p: HandshakeParams,
+    pose: dict[str, float] | None = None,
+    speed_fractions: dict[str, float] | None = None,
+) -> GestureTrajectory:
+    """Reach, hold for the grip (``p.contact_s``), return. ``pose``: a known IK solution;
+    ``speed_fractions``: the servo-speed check of a gesture with the same moves (only the hold
+    differs), so that it is not repeated."""
+    pose = pose if pose is not None else handshake_pose(sim, p)
+    trajectory = GestureTrajectory(_rest())
+    trajectory.move(pose, p.reach_s, "scenario.reach_s").hold(p.pre_contact_s)
+    trajectory.mark("grip")
+    trajectory.hold(p.contact_s)
+    trajectory.mark("release")
+    trajectory.move(_rest(), p.return_s, "scenario.return_s").hold(p.rest_s)
+    if speed_fractions is None:
+        speed_fractions = check_speeds(trajectory, sim.robot.servos)
+    trajectory.speed_fractions = speed_fractions
+    return trajectory
+
+
+def wave_trajectory(sim: Simulation, p: WaveParams) -> GestureTrajectory:
+    ik = shared_arm_ik(sim.model)
+    seed = {n: math.radians(v) for n, v in WAVE_SEED_DEG.items()}
+    center = ik.solve(p.center_m, seed, "scenario.center_m")
+    side_a = ik.solve(np.add(p.center_m, (0, p.side_m, 0)), center, "scenario.side_m")
+    side_b = ik.solve(np.add(p.center_m, (0, -p.side_m, 0)), center, "scenario.side_m")
+    trajectory = GestureTrajectory(_rest())
+    trajectory.move(center, p.raise_s, "scenario.raise_s")
+    trajectory.mark("wave")
+    trajectory.oscillate(side_a, side_b, p.frequency_hz, p.cycles, "scenario.frequency_hz")
+    trajectory.mark("wave_end")
+    trajectory.move(_rest(), p.lower_s, "scenario.lower_s").hold(p.rest_s)
+    trajectory.speed_fractions = check_speeds(trajectory, sim.robot.servos)
+    return trajectory
+
+
+def _run(config: Config, progress, build, person, region, grip_key=None, pfl=None):
+    with Simulation(config) as sim:
+        trajectory = build(sim, config.scenario)
+        return simulate(sim, trajectory, person, region, grip_key, progress, pfl)
+
+
+def simulate(sim: Simulation, trajectory, person, region, grip_key=None, progress=None, pfl=None):
+    """Run ``trajectory`` with ``person`` in ``sim`` (reset first: a world can be reused) and
+    return the result with :mod:`sea_arm.safety`'s metrics, and with ``pfl`` (a
+    :class:`~sea_arm.pfl.PflSpec`) the power-and-force-limiting table and figure."""
+    recorder = start(sim, trajectory, person)
+    total = gesture_steps(sim, trajectory)
+    stop = settle_stop(sim, trajectory)
+    chunks = 20
+    for k in range(chunks):
+        steps = total * (k + 1) // chunks - total * k // chunks
+        if sim.run_steps(steps, trajectory, recorder, stop) < steps:
+            break
+        if progress is not None:
+            progress((k + 1) / chunks)
+    if progress is not None:
+        progress(1.0)
+    return finish(sim, trajectory, recorder, region, grip_key, pfl)
+
+
+# SettleStop: what "settled" means (each for scenario.settle_stop_s on end)
+SETTLE_TAU_FRACTION = 0.5  # every SEA's interaction estimate within this x its threshold
+SETTLE_OFFSET_RAD = math.radians(0.1)  # every controller's modified reference this close
+
+
+class SettleStop:
+    """``on_tick`` for :meth:`Simulation.run_steps` that ends a run once nothing more can happen
+    in it: the gesture in its final hold, the person gone (their release plus the tracking
+    settle margin), and for ``hold_s`` on end no controller compensating or guarding, every
+    modified reference within :data:`SETTLE_OFFSET_RAD` of the reference, every SEA's
+    interaction estimate within :data:`SETTLE_TAU_FRACTION` of its threshold and the palm
+    within the recovery band of the nominal gesture. With the reference still and nobody
+    touching, the arm only rings down on its springs from there (no input feeds it): no later
+    peak, switch or exit from the band. The metrics of the shortened run are then those of the
+    whole run: validated against whole runs in tests/test_fidelity.py."""
+
+    def __init__(self, sim: Simulation, trajectory, hold_s: float):
+        last = trajectory.segments[-1]
+        ends = [getattr(load, "end_s", math.inf) for load in sim.loads]
+        self.from_s = max([last.start_s, *(e + RELEASE_SETTLE_S for e in ends)])
+        self.hold_periods = max(1, round(hold_s / sim.robot.dt_control))
+        self.quiet = 0
+
+    def __call__(self, sim: Simulation) -> bool:
+        robot = sim.robot
+        if sim.time_s < self.from_s or not self._settled(sim, robot):
+            self.quiet = 0
+            return False
+        self.quiet += 1
+        return self.quiet >= self.hold_periods
+
+    def _settled(self, sim: Simulation, robot) -> bool:
+        for state in robot.controller_states.values():
+            if state.compensating or state.guarding or abs(state.offset_rad) > SETTLE_OFFSET_RAD:
+                return False
+        for name, tau in robot.last_tau_interaction.items():
+            if abs(tau) > SETTLE_TAU_FRACTION * robot.controller_params[name].tau0_nm:
+                return False
+        model = robot.model
+        actual = model.q_from_dict(robot.joint_positions())
+        references = sim._references[0]
+        nominal = np.zeros(model.model.nq)
+        for sea in model.seas:
+            nominal[model.v_index[sea.motor]] = references.get(sea.name, 0.0)
+        for name in model.rigid:
+            nominal[model.v_index[name]] = references.get(name, 0.0)
+        gap = model.frame_position(actual, "palm") - model.frame_position(nominal, "palm")
+        return float(np.linalg.norm(gap)) <= RECOVERY_BAND_M
+
+
+def settle_stop(sim: Simulation, trajectory) -> SettleStop | None:
+    """The run's :class:`SettleStop` (``scenario.settle_stop_s``), or None."""
+    hold = getattr(sim.config.scenario, "settle_stop_s", 0.0)
+    return SettleStop(sim, trajectory, hold) if hold > 0 else None
+
+
+def gesture_steps(sim: Simulation, trajectory) -> int:
+    """Physics steps of a whole run of ``trajectory``."""
+    return round(trajectory.duration_s / sim.dt)
+
+
+def start(sim: Simulation, trajectory, person) -> Recorder:
+    """Reset ``sim`` to the gesture's first pose with ``person`` as its load; a fresh log."""
+    sim.loads.clear()
+    sim.reset(trajectory(0.0)[0])
+    load = person(sim, sim.config.scenario, trajectory)
+    if load is not None:
+        sim.loads.append(load)
+    return Recorder()
+
+
+def finish(sim: Simulation, trajectory, recorder, region, grip_key=None, pfl=None):
+    """The :class:`ScenarioResult` of a run that has been stepped (:func:`simulate`)."""
+    config = sim.config
+    p = config.scenario
+    log = recorder.controller_arrays()
+    full_log = recorder.arrays()
+    grip = trajectory.marks.get(grip_key) if grip_key else None
+    target = getattr(p, "target_m", None)
+    metrics = safety_metrics(log, sim.robot, region, grip, target, loads=sim.loads)
+    metrics["gesture_marks_s"] = trajectory.marks
+    metrics["gesture_duration_s"] = trajectory.duration_s
+    metrics["simulated_s"] = sim.time_s  # less than the gesture after a SettleStop
+    metrics["peak_speed_fraction"] = trajectory.speed_fractions
+    robot = sim.robot
+    figures = {"safety": lambda: _figure(log, robot, metrics, config)}
+    if pfl is not None:
+        table, speeds = pfl_metrics(log, sim.model, config, pfl, metrics["peak_contact_force_n"])
+        metrics["pfl"] = table
+
+        def pfl_png():
+            from ..pfl.figure import pfl_figure
+
+            return pfl_figure(speeds, summary=table["by_region"])
+
+        figures["pfl"] = pfl_png
+    return ScenarioResult(metrics, full_log, figures)
+
+
+def _hand_person(sim, p: HandshakeParams, trajectory):
+    grip = trajectory.marks["grip"]
+    shake = shake_motion(
+        grip + p.shake_delay_s, p.shake_duration_s, p.shake_frequency_hz, p.shake_amplitude_m
+    )
+    tug = pull_profile(
+        grip + p.tug_start_s, p.tug_rise_s, p.tug_hold_s, p.tug_release_s, tuple(p.tug_force_n)
+    )
+    if p.tug_kind == "hand":
+        shake, tug = hand_tug(shake, tug, p.grip_stiffness_n_per_m), (lambda t: ZERO)
+    return HandCoupling(
+        "palm",
+        (0.0, 0.0, 0.0),
+        grip,
+        grip + p.contact_s,
+        p.grasp_s,
+        p.release_s,
+        p.grip_stiffness_n_per_m,
+        p.grip_damping_n_s_per_m,
+        shake,
+        tug,
+    )
+
+
+def _nobody(sim, p, trajectory):
+    return None
+
+
+def _hold_person(sim, p: WaveParams, trajectory):
+    start = trajectory.marks["wave"] + p.hold_start_s
+    return HandCoupling(
+        "forearm_link",
+        FOREARM_GRIP_M,
+        start,
+        start + p.hold_duration_s,
+        p.grasp_s,
+        p.release_s,
+        p.grip_stiffness_n_per_m,
+        p.grip_damping_n_s_per_m,
+    )
+
+
+def _bump_person(sim, p: WaveParams, trajectory):
+    """Aim a lower-arm capsule at where the nominal forearm will be at ``bump_at_s``, moving
+    against the wave's direction there."""
+    model = sim.model
+    hit_s = trajectory.marks["wave"] + p.bump_at_s
+    refs, vels = trajectory(hit_s)
+    positions = {model.servo_joints[n]: v for n, v in refs.items()}
+    q = model.q_from_dict(positions)
+    jac = model.frame_jacobian_translation(q, "forearm_link")
+    point = model.frame_position(q, "forearm_link")
+    # the grip point, 0.12 m along the forearm
+    tip = model.frame_position(q, "hand_link")
+    target = point + (tip - point) * (-FOREARM_GRIP_M[2] / float(np.linalg.norm(tip - point)))
+    qd = model.q_from_dict({model.servo_joints[n]: v for n, v in vels.items()})
+    arm_velocity = jac @ qd
+    speed = float(np.linalg.norm(arm_velocity))
+    # head-on against the forearm's motion; from the front if the forearm is (nearly) still
+    direction = -arm_velocity / speed if speed > 0.05 else np.array([-1.0, 0.0, 0.0])
+    approach_s = 0.3
+    start = target - direction * (p.bump_speed_m_s * approach_s + 0.06)
+    k = p.bump_stiffness_n_per_m
+    damping = 2.0 * 0.3 * math.sqrt(k * p.bump_mass_kg)  # a soft-tissue contact, damping ratio 0.3
+    return BumpBody(
+        p.bump_mass_kg,
+        0.04,
+        0.20,
+        tuple(start),
+        tuple(direction * p.bump_speed_m_s),
+        hit_s - approach_s,
+        k,
+        damping,
+    )
+
+
+def _figure(log, robot, metrics, config):
+    """The safety question over time: the estimate against each SEA's own threshold (with its
+    compensation shaded), each servo's torque against its cap, each spring's deflection against
+    its design limit, and the contact force."""
+    import matplotlib.pyplot as plt
+
+    from ..figures import legend_beside, shade_compensation
+
+    t = log["time_s"]
+    rigid = config.controller.mode == "rigid"
+    rows = 3 if rigid else 4
+    fig, axes = plt.subplots(rows, 1, figsize=(9.5, 2.1 * rows + 0.6), sharex=True)
+    colours = dict(zip(robot.servo_names, plt.rcParams["axes.prop_cycle"].by_key()["color"],
+                       strict=False))  # fmt: skip
+    k = 0
+    if not rigid:  # a rigid arm has no spring, so no estimate: nothing to draw against tau0
+        ax = axes[k]
+        for name in robot.springs:
+            c, tau0 = colours[name], config.springs[name].tau0_nm
+            ax.plot(t, log[f"{name}.tau_interaction_nm"], color=c, lw=0.9,
+                    label=f"{name} estimate")  # fmt: skip
+            ax.axhline(tau0, color=c, ls="--", lw=0.8, label=f"{name} +-tau0 = {tau0:g} N m")
+            ax.axhline(-tau0, color=c, ls="--", lw=0.8)
+            shade_compensation(ax, t, log[f"{name}.mode"], c, f"{name} compensating")
+        ax.set_ylabel("interaction\nestimate [N m]")
+        ax.set_title("interaction torque estimate vs each joint's threshold", fontsize=9)
+        legend_beside(ax)
+        k += 1
+    ax = axes[k]
+    for name in robot.servo_names:
+        cap = robot.servos[name].max_torque_nm
+        ax.plot(t, np.abs(log[f"{name}.servo_torque_nm"]) / cap, color=colours[name], lw=0.9,
+                label=f"{name} (cap {cap:.2f} N m)")  # fmt: skip
+    ax.axhline(1.0, color="k", lw=1.2, label="Torque Limit cap")
+    ax.set_ylim(0, 1.15)
+    ax.set_ylabel("|servo torque|\n/ cap [-]")
+    ax.set_title("servo torque against its cap (100 Hz log; peaks in the report are per step)",
+                 fontsize=9)  # fmt: skip
+    legend_beside(ax)
+    k += 1
+    ax = axes[k]
+    if rigid:
+        ax.text(0.5, 0.5, "rigid: springs locked, no deflection", ha="center", va="center",
+                transform=ax.transAxes, fontsize=9, color="0.4")  # fmt: skip
+    for name in robot.springs if not rigid else ():
+        design = config.springs[name].design_deflection_deg
+        ax.plot(t, np.degrees(np.abs(log[f"{name}.spring_rad"])) / design, color=colours[name],
+                lw=0.9, label=f"{name} (design {design:g} deg)")  # fmt: skip
+    ax.axhline(1.0, color="k", lw=1.2, label="design deflection")
+    ax.set_ylim(0, 1.15)
+    ax.set_ylabel("|spring deflection|\n/ design [-]")
+    legend_beside(ax)
+    k += 1
+    ax = axes[k]
+    ax.plot(t, log.get("human.force_n", np.zeros_like(t)), color="tab:red", label="contact force")
+    iso = metrics["iso15066"]
+    ax.set_ylabel("contact\nforce [N]")
+    ax.set_xlabel("time [s]")
+    ax.set_title(f"peak {iso['peak_force_n']:.1f} N; ISO/TS 15066 {iso['body_region']} limit "
+                 f"{iso['quasi_static_limit_n']:.0f} N (off the scale)", fontsize=9)  # fmt: skip
+    legend_beside(ax)
+    fig.tight_layout(rect=(0, 0.02, 1, 1))
+    return fig
+
+
+def run_handshake(config, progress=None):
+    return _run(config, progress, handshake_trajectory, _hand_person, "hand", "grip",
+                HANDSHAKE_PFL)  # fmt: skip
+
+
+def run_wave(config, progress=None):
+    return _run(config, progress, wave_trajectory, _nobody, "lower arm", pfl=WAVE_PFL)
+
+
+def run_wave_hold(config, progress=None):
+    return _run(config, progress, wave_trajectory, _hold_person, "lower arm", pfl=WAVE_HOLD_PFL)
+
+
+def run_wave_bump(config, progress=None):
+    return _run(config, progress, wave_trajectory, _bump_person, "lower arm", pfl=WAVE_BUMP_PFL)
+
+
+def run_handshake_untouched(config, progress=None):
+    return _run(config, progress, handshake_trajectory, _nobody, "hand", "grip",
+                HANDSHAKE_NOMINAL_PFL)  # fmt: skip
+
+
+for name, summary, params, runner, spec in (
+    (
+        "handshake",
+        "reach, a person grips and shakes (4 Hz, 2 cm), return",
+        HandshakeParams,
+        run_handshake,
+        HANDSHAKE_PFL,
+    ),
+    (
+        "handshake-tug",
+        "the handshake with a 5.8 N pull during the grip",
+        HandshakeTugParams,
+        run_handshake,
+        HANDSHAKE_PFL,
+    ),
+    (
+        "handshake-nominal",
+        "the handshake gesture with nobody touching (false switches)",
+        HandshakeParams,
+        run_handshake_untouched,
+        HANDSHAKE_NOMINAL_PFL,
+    ),
+    (
+        "wave",
+        "raise the hand and wave (1 Hz, 3 cycles), nobody touching",
+        WaveParams,
+        run_wave,
+        WAVE_PFL,
+    ),
+    (
+        "wave-hold",
+        "a person grabs the waving forearm for 1 s, then lets go",
+        WaveParams,
+        run_wave_hold,
+        WAVE_HOLD_PFL,
+    ),
+    (
+        "wave-bump",
+        "a person's forearm (2 kg, 0.5 m/s) knocks into the waving forearm",
+        WaveParams,
+        run_wave_bump,
+        WAVE_BUMP_PFL,
+    ),
+):
+    register(Scenario(name, "arm", summary, params, runner, defaults=ARM_DEFAULTS, pfl=spec))

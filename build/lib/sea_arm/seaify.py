@@ -1,0 +1,371 @@
+"""Turn revolute joints of any URDF into SEAs: ``sea-arm seaify IN.urdf --joint NAME[=PRESET]``.
+
+Each named joint ``J`` becomes ``J_motor`` (the original joint: same parent, origin, axis and
+limits) -> the hub link ``J_hub`` (servo horn and the spring's inner ring: a small disc; the servo's
+reflected rotor inertia is armature, added at run time by :mod:`sea_arm.armature`)
+-> ``J_spring`` (the TPU spring, limited at its hard stop) -> the original child. Every other
+element of the file is kept, with two rewrites (:mod:`sea_arm.urdf_refs`): mesh and texture
+paths become absolute (``package://``, relative and ``file://`` paths resolved through a search
+path), so the output loads from any folder; references to ``J`` (transmissions, ros2_control,
+mimic, gazebo) follow it to ``J_motor`` and are reported. The spring and servo parameters come
+from a preset or a TOML file; they are written next to the output as ``OUT.sea.toml`` for
+:func:`sea_arm.attach.attach`, after the SEAs the input already had (from ``IN.sea.toml``):
+seaifying in two passes keeps the first pass's SEAs.
+
+Before writing, the design check (:mod:`sea_arm.sizing`) runs on every SEA: a joint whose servo
+or spring cannot hold its link somewhere in the arm's range is refused unless ``force``; one
+line a joint near a limit is a :class:`~sea_arm.errors.SizingWarning`. A preset's spring damping
+is, unless the preset gives one, :data:`sea_arm.sizing.TARGET_DAMPING_RATIO` of critical on the
+joint's largest load inertia (the sidecar states both).
+
+Refused, in one line: a missing input ("no such file"), an output folder that does not exist (it
+is not created), an output that would overwrite an input, a joint that is not revolute, mimics
+another, or already belongs to an SEA (``J_motor``, ``J_spring``, a seaified ``J``).
+
+A TOML preset file has one table per joint (or ``[default]``) with the keys of
+:class:`~sea_arm.config.ServoConfig` under ``servo`` and of :class:`~sea_arm.config.SpringConfig`
+under ``spring``, plus ``hub_mass_kg`` and ``damping_ratio`` (used when ``spring`` gives no
+``damping_nm_s_per_rad``)::
+
+    [default]
+    hub_mass_kg = 0.02
+    servo = { model = "XM430-W350" }
+    spring = { ks_nm_per_deg = 0.066, tau0_nm = 0.2 }
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .catalogue import DYNAMIXEL
+from .config import ServoConfig, SpringConfig, from_dict, load_toml, read_sea_toml, to_dict
+from .errors import ConfigError, MeshWarning, ModelError, SeaArmWarning
+from .outputs import refuse_link, write_atomic
+from .presets import PAPER_KS_NM_PER_DEG, eq1_stiffness_nm_per_deg
+from .sizing import TARGET_DAMPING_RATIO, JointCheck, check_design, damping_for_ratio, enforce
+from .urdf_refs import absolute_meshes, rename_joint_references, search_text
+
+HUB_MASS_KG = 0.02  # servo horn + spring inner ring (as in our own URDFs)
+MOTOR, SPRING = "_motor", "_spring"
+
+
+@dataclass(frozen=True)
+class SeaPreset:
+    """A servo, a spring and the hub between them. ``damping_ratio``: give the spring this
+    damping ratio on the joint's load inertia at seaify time (``None``: keep the spring's own
+    ``damping_nm_s_per_rad``)."""
+
+    servo: ServoConfig
+    spring: SpringConfig
+    hub_mass_kg: float = HUB_MASS_KG
+    damping_ratio: float | None = None
+
+
+def _eq1_preset(model: str, supply_v: float | None = None, torque_limit: int | None = None):
+    """The servo at its defaults (or the given supply [V] and torque-cap register), the paper's
+    eq. 1 spring for it, tau0 a quarter of the spring's design torque, load-aware damping."""
+    servo = ServoConfig(model=model, supply_v=supply_v, torque_limit=torque_limit)
+    ks = round(eq1_stiffness_nm_per_deg(servo.max_torque_nm), 4)
+    tau0 = round(0.25 * 0.7 * servo.max_torque_nm, 3)  # a quarter of the spring's design torque
+    spring = SpringConfig(ks_nm_per_deg=ks, damping_nm_s_per_rad=0.0, tau0_nm=tau0)
+    return SeaPreset(servo, spring, damping_ratio=TARGET_DAMPING_RATIO)
+
+
+PRESETS = {
+    # the paper's actuator: MX-28 (Torque Limit calibrated to T_max = 0.914 N m) + TPU spring
+    "mx28-tpu": SeaPreset(ServoConfig(model="MX-28"), SpringConfig(
+        ks_nm_per_deg=PAPER_KS_NM_PER_DEG, tau0_nm=0.2), damping_ratio=TARGET_DAMPING_RATIO),
+    "mx64-eq1": _eq1_preset("MX-64"),
+    "mx106-eq1": _eq1_preset("MX-106"),
+    # an MX-106 at 14.8 V with the full Torque Limit (10 N m) and its eq. 1 spring
+    "mx106-full": _eq1_preset("MX-106", 14.8, 1023),
+    # X series (protocol 2.0) at 12 V (XH540-V270: 24 V), full Current Limit: 4.1, 10.6, 9.2 N m
+    "xm430-eq1": _eq1_preset("XM430-W350"),
+    "xm540-eq1": _eq1_preset("XM540-W270"),
+    "xh540-eq1": _eq1_preset("XH540-V270"),
+    # P series at 24 V, Current Limit at the continuous current: 25.3 and 44.7 N m
+    "ph54-100-eq1": _eq1_preset("PH54-100-S500-R"),
+    "ph54-200-eq1": _eq1_preset("PH54-200-S500-R"),
+}  # fmt: skip
+DEFAULT_PRESET = "mx28-tpu"
+PRESET_KEYS = ("servo", "spring", "hub_mass_kg", "damping_ratio")
+
+
+def load_presets(path: str | Path) -> dict[str, SeaPreset]:
+    """Presets from a TOML file: ``{table name: SeaPreset}`` (see the module docstring)."""
+    data = load_toml(path, "--presets")
+    out = {}
+    for name, table in data.items():
+        if not isinstance(table, dict):
+            raise ConfigError(name, table, "a table with servo, spring and hub_mass_kg")
+        unknown = set(table) - set(PRESET_KEYS)
+        if unknown:
+            raise ConfigError(f"{name}.{sorted(unknown)[0]}", "?", ", ".join(PRESET_KEYS))
+        servo = from_dict(ServoConfig, table.get("servo", {}), f"{name}.servo")
+        spring_table = table.get("spring", {})
+        spring = from_dict(SpringConfig, spring_table, f"{name}.spring")
+        hub = table.get("hub_mass_kg", HUB_MASS_KG)
+        if not (isinstance(hub, (int, float)) and hub > 0):
+            raise ConfigError(f"{name}.hub_mass_kg", hub, "a number > 0")
+        ratio = table.get("damping_ratio")
+        explicit = isinstance(spring_table, dict) and "damping_nm_s_per_rad" in spring_table
+        if ratio is not None and explicit:
+            raise ConfigError(f"{name}.damping_ratio", ratio,
+                              "left out when spring.damping_nm_s_per_rad is given")  # fmt: skip
+        if ratio is None and not explicit:
+            ratio = TARGET_DAMPING_RATIO
+        if ratio is not None and not (isinstance(ratio, (int, float)) and 0 < ratio <= 2):
+            raise ConfigError(f"{name}.damping_ratio", ratio, "a number in (0, 2]")
+        out[name] = SeaPreset(servo, spring, float(hub), ratio)
+    return out
+
+
+class SeaifyResult(dict):
+    """The presets used, by new SEA name (a dict, as seaify always returned), with what seaify
+    found: ``checks`` (every SEA's design check, by name), ``notes`` (renamed references, SEAs
+    kept from the input, the damping chosen) and ``missing_meshes`` (file names found nowhere)."""
+
+    def __init__(
+        self,
+        presets: dict[str, SeaPreset],
+        checks: dict[str, JointCheck],
+        notes: list[str],
+        missing_meshes: list[str],
+    ):
+        super().__init__(presets)
+        self.checks, self.notes, self.missing_meshes = checks, notes, missing_meshes
+
+
+def _f(value: float) -> str:
+    return f"{value:.9g}"
+
+
+HUB_RADIUS_M, HUB_LENGTH_M = 0.0125, 0.012  # the spring's 25 mm inner ring (urdf/generate.py)
+
+
+def hub_inertia(mass_kg: float, axis: np.ndarray) -> np.ndarray:
+    """Inertia of the hub, a solid disc of ``mass_kg`` about the unit ``axis`` [kg m^2]."""
+    axial = 0.5 * mass_kg * HUB_RADIUS_M**2
+    radial = mass_kg * (3.0 * HUB_RADIUS_M**2 + HUB_LENGTH_M**2) / 12.0
+    return radial * np.eye(3) + (axial - radial) * np.outer(axis, axis)
+
+
+def seaify(
+    urdf_in: str | Path,
+    joints: dict[str, str | SeaPreset],
+    urdf_out: str | Path,
+    presets_file: str | Path | None = None,
+    *,
+    force: bool = False,
+    package_dirs: list[str | Path] | tuple[str | Path, ...] = (),
+) -> SeaifyResult:
+    """Write ``urdf_out``: ``urdf_in`` with each joint of ``joints`` ({name: preset name or
+    SeaPreset}) split into an SEA, and ``urdf_out`` with suffix ``.sea.toml`` holding the springs
+    and servos of every SEA (the input's, from ``urdf_in``'s ``.sea.toml``, and the new ones)
+    for :func:`sea_arm.attach.attach`. Returns the presets used, by new SEA name, with the design
+    checks and notes (:class:`SeaifyResult`).
+
+    Args:
+        force: write the output although the design check finds a joint that cannot hold.
+        package_dirs: folders searched first for ``package://`` meshes (:mod:`sea_arm.urdf_refs`).
+
+    Raises:
+        ModelError: ``urdf_in`` is missing or not a valid URDF, a name is not one of its joints,
+            or the joint cannot become an SEA.
+        ConfigError: an unknown preset name, a bad presets file or a bad output path.
+        SizingError: a joint cannot hold its link (the design check), without ``force``.
+    """
+    source = Path(urdf_in)
+    if not source.exists():
+        raise ModelError(f"{urdf_in}: no such file")
+    if source.is_dir():
+        raise ModelError(f"{urdf_in}: a folder, not a URDF file")
+    out = Path(urdf_out)
+    sidecar_in = source.with_suffix(".sea.toml")
+    _check_outputs(out, [source, sidecar_in] + ([Path(presets_file)] if presets_file else []))
+    available = dict(PRESETS)
+    if presets_file is not None:
+        available.update(load_presets(presets_file))
+    try:
+        tree = ET.parse(
+            str(source), parser=ET.XMLParser(target=ET.TreeBuilder(insert_comments=True))
+        )
+    except (ET.ParseError, OSError) as err:
+        raise ModelError(f"{urdf_in} is not a valid URDF: {err}") from None
+    robot = tree.getroot()
+    if robot.tag != "robot":
+        raise ModelError(f"{urdf_in} is not a valid URDF: its root is <{robot.tag}>, not <robot>")
+    by_name = {j.get("name"): j for j in robot.findall("joint")}
+    links = {link.get("name") for link in robot.findall("link")}
+    existing = [n[: -len(MOTOR)] for n in by_name if n.endswith(MOTOR) and
+                n[: -len(MOTOR)] + SPRING in by_name]  # fmt: skip
+    used: dict[str, SeaPreset] = {}
+    notes: list[str] = []
+    for name, preset in joints.items():
+        _refuse_joint(name, by_name, existing, source.name)
+        if isinstance(preset, str):
+            if preset not in available:
+                raise ConfigError(f"--joint {name}", preset, f"a preset: {', '.join(available)}")
+            preset = available[preset]
+        for new in (f"{name}{MOTOR}", f"{name}{SPRING}"):
+            if new in by_name:
+                raise ModelError(f"{source.name} already has a joint '{new}'")
+        if f"{name}_hub" in links:
+            raise ModelError(f"{source.name} already has a link '{name}_hub'")
+        _split(robot, by_name[name], preset)
+        notes += rename_joint_references(robot, name, f"{name}{MOTOR}")
+        used[name] = preset
+    missing = absolute_meshes(robot, source.resolve().parent, [Path(d) for d in package_dirs])
+    if missing:
+        import warnings
+
+        warnings.warn(
+            f"{len(missing)} mesh file(s) of {source.name} found nowhere (first: {missing[0]}); "
+            f"searched {search_text(source.resolve().parent, package_dirs)}: give the package's "
+            "folder with --package-path DIR (package_dirs=) or the output will not load in "
+            "PyBullet",
+            MeshWarning,
+            stacklevel=2,
+        )
+    ET.indent(tree, "  ")
+    text = '<?xml version="1.0" encoding="utf-8"?>\n' + ET.tostring(robot, "unicode")
+    servos, springs = _kept_seas(existing, sidecar_in, notes)
+    servos.update({n: p.servo for n, p in used.items()})
+    springs.update({n: p.spring for n, p in used.items()})
+    from .model import RobotModel
+
+    model = RobotModel(out, xml=text)
+    checks = check_design(model, servos, springs)
+    comments = []
+    for name, preset in used.items():
+        if preset.damping_ratio is None:
+            continue
+        check = checks[name]
+        exact = damping_for_ratio(
+            preset.spring.ks_nm_per_deg, check.load_inertia_kg_m2, preset.damping_ratio
+        )
+        damping = float(f"{exact:.4g}")
+        springs[name] = dataclasses.replace(springs[name], damping_nm_s_per_rad=damping)
+        used[name] = dataclasses.replace(preset, spring=springs[name])
+        comments.append(
+            f"{name}: damping {damping:.4g} N m s/rad = 2 x {preset.damping_ratio} x "
+            f"sqrt(Ks {math.degrees(preset.spring.ks_nm_per_deg):.4g} N m/rad x load inertia "
+            f"{check.load_inertia_kg_m2:.4g} kg m^2, the largest over {check.samples} poses)"
+        )
+    notes += comments
+    enforce(checks, force, "--force, force=True")
+    write_atomic(out, text)
+    import tomli_w
+
+    header = [f"springs and servos of the SEAs in {out.name}, written by sea-arm seaify"]
+    header += comments + [f"check {c.line()}" for c in checks.values()]
+    write_atomic(
+        out.with_suffix(".sea.toml"),
+        "".join(f"# {line}\n" for line in header)
+        + tomli_w.dumps({"servos": {n: to_dict(c) for n, c in servos.items()},
+                         "springs": {n: to_dict(c) for n, c in springs.items()}}),
+    )  # fmt: skip
+    return SeaifyResult(used, checks, notes, missing)
+
+
+def _refuse_joint(name: str, by_name: dict, existing: list[str], file: str) -> None:
+    """A one-line :class:`ModelError` unless joint ``name`` can become an SEA."""
+    for suffix in (MOTOR, SPRING):
+        if name.endswith(suffix) and name[: -len(suffix)] in existing:
+            raise ModelError(f"joint '{name}' already belongs to the SEA "
+                             f"'{name[: -len(suffix)]}' of {file}: an SEA's joint cannot become "
+                             "an SEA again")  # fmt: skip
+    if name in existing:
+        raise ModelError(f"joint '{name}' of {file} is already an SEA ('{name}{MOTOR}' -> "
+                         f"'{name}{SPRING}')")  # fmt: skip
+    if name not in by_name:
+        raise ModelError(f"joint '{name}' is not in {file}: one of "
+                         f"{', '.join(sorted(by_name))}")  # fmt: skip
+    joint = by_name[name]
+    if joint.get("type") != "revolute":
+        raise ModelError(f"joint '{name}' is {joint.get('type')}, not revolute: only a "
+                         "revolute joint can become an SEA")  # fmt: skip
+    if joint.find("mimic") is not None:
+        raise ModelError(f"joint '{name}' mimics '{joint.find('mimic').get('joint')}': a mimic "
+                         "joint follows another and cannot become an SEA")  # fmt: skip
+
+
+def _kept_seas(existing: list[str], sidecar: Path, notes: list[str]) -> tuple[dict, dict]:
+    """The servos and springs of the SEAs the input already has, from its ``.sea.toml``."""
+    if not existing:
+        return {}, {}
+    if not sidecar.is_file():
+        import warnings
+
+        warnings.warn(
+            f"the input's SEAs {', '.join(existing)} have no {sidecar.name}: the output's "
+            ".sea.toml lists the new SEAs only (attach needs servos= and springs= for these)",
+            SeaArmWarning,
+            stacklevel=3,
+        )
+        return {}, {}
+    servos, springs = read_sea_toml(sidecar, str(sidecar))
+    kept = [n for n in existing if n in servos and n in springs]
+    servos = {n: servos[n] for n in kept}
+    springs = {n: springs[n] for n in kept}
+    if kept:
+        notes.append(f"kept the SEAs {', '.join(kept)} of {sidecar.name}")
+    return servos, springs
+
+
+def _check_outputs(out: Path, inputs: list[Path]) -> None:
+    """``--out`` and its ``.sea.toml`` sidecar: never one of the inputs, never through a
+    symlink, in a folder that exists (it is not created)."""
+    if out.suffix.lower() != ".urdf":
+        raise ConfigError("--out", str(out), "a path ending in .urdf")
+    if not out.parent.is_dir():
+        raise ConfigError("--out", str(out), f"a path in an existing folder ({out.parent} is not)")
+    for target in (out, out.with_suffix(".sea.toml")):
+        refuse_link(target, "--out")
+        for source in inputs:
+            if target.exists() and source.exists() and target.samefile(source):
+                raise ConfigError(
+                    "--out", str(out), f"a path that does not overwrite the input {source}"
+                )
+
+
+def _split(robot: ET.Element, joint: ET.Element, preset: SeaPreset) -> None:
+    name = joint.get("name")
+    axis_el = joint.find("axis")
+    axis = np.array(
+        [float(v) for v in (axis_el.get("xyz") if axis_el is not None else "1 0 0").split()]
+    )
+    axis = axis / np.linalg.norm(axis)
+    child = joint.find("child").get("link")
+    hub = f"{name}_hub"
+    joint.set("name", f"{name}_motor")
+    joint.find("child").set("link", hub)
+    inertia = hub_inertia(preset.hub_mass_kg, axis)
+    link = ET.Element("link", {"name": hub})
+    inertial = ET.SubElement(link, "inertial")
+    ET.SubElement(inertial, "origin", {"xyz": "0 0 0", "rpy": "0 0 0"})
+    ET.SubElement(inertial, "mass", {"value": _f(preset.hub_mass_kg)})
+    ET.SubElement(inertial, "inertia", {
+        "ixx": _f(inertia[0, 0]), "ixy": _f(inertia[0, 1]), "ixz": _f(inertia[0, 2]),
+        "iyy": _f(inertia[1, 1]), "iyz": _f(inertia[1, 2]), "izz": _f(inertia[2, 2]),
+    })  # fmt: skip
+    spring = ET.Element("joint", {"name": f"{name}_spring", "type": "revolute"})
+    ET.SubElement(spring, "parent", {"link": hub})
+    ET.SubElement(spring, "child", {"link": child})
+    ET.SubElement(spring, "origin", {"xyz": "0 0 0", "rpy": "0 0 0"})
+    ET.SubElement(spring, "axis", {"xyz": " ".join(_f(v) for v in axis)})
+    stop = math.radians(preset.spring.hard_stop_deg)
+    sheet = DYNAMIXEL[preset.servo.model]  # the URDF's effort: the servo's largest cap
+    stall = sheet.torque_cap_nm(preset.servo.supply_v, sheet.limit_register_max)
+    ET.SubElement(spring, "limit", {"lower": _f(-stop), "upper": _f(stop), "effort": _f(stall),
+                                    "velocity": "100"})  # fmt: skip
+    ET.SubElement(spring, "dynamics", {"damping": "0", "friction": "0"})
+    index = list(robot).index(joint)
+    robot.insert(index + 1, link)
+    robot.insert(index + 2, spring)
