@@ -68,6 +68,7 @@ DATASHEET = "ROBOTIS e-manual"
 NUMERICAL = "numerical: the explicit servo model and integrator"
 PERSON_TIME = "a handshake gesture's timing (Cabibihan et al. 2022), with margin"
 SCENE = "the scenario's time line"
+RECOVERY_WINDOW = "with the return, longer than the verdict's 3 s for the return to the gesture"
 BENCH_PUSH = "a person's push at the bench tip, a few times the threshold"
 
 KEYS: dict[str, Key] = {
@@ -272,7 +273,9 @@ KEYS: dict[str, Key] = {
     "scenario.pre_contact_s": Key("s", "hold before the grip", PERSON_TIME, 0, 10),
     "scenario.contact_s": Key("s", "contact duration", PERSON_TIME, 0.2, 20),
     "scenario.return_s": Key("s", "return duration", PERSON_TIME, 0.2, 10),
-    "scenario.rest_s": Key("s", "rest after the gesture", PERSON_TIME, 0, 30),
+    "scenario.rest_s": Key(
+        "s", "rest after the gesture; the return to it is judged here", RECOVERY_WINDOW, 0, 30
+    ),  # fmt: skip
     "scenario.settle_stop_s": Key(
         "s", "end the rest once the arm has been settled this long (0: never)", SCENE, 0, 30
     ),  # fmt: skip
