@@ -233,7 +233,8 @@ def cmd_compare(args) -> int:
         table = compare(args.scenario, args.by, out, args.set or [], args.seed, update)
     finally:
         close()
-    print(format_table(table))
+    if not args.quiet:
+        print(format_table(table))
     print(f"results in {out}/: compare.json, compare.csv and one folder per run")
     return 0
 
@@ -724,7 +725,7 @@ def cmd_hw_run(args) -> int:
         return 130
     if not args.quiet:
         print(f"ran {args.scenario} on {args.port} (protocol {args.protocol})")
-        print("\n".join(_summary({k: v for k, v in metrics.items() if k != "bus"})))
+        print("\n".join(_summary({k: v for k, v in metrics.items() if k != "bus"}, out)))
         print(f"results in {out}/")
     return 0
 

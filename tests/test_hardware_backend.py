@@ -69,9 +69,9 @@ def emulator(tmp_path_factory):
     emu.stop()
 
 
-def hw_run(port: str, out: Path, *extra: str) -> subprocess.Popen:
+def hw_run(port: str, out: Path, *extra: str, quiet: bool = True) -> subprocess.Popen:
     command = [sys.executable, "-m", "sea_arm.cli", "hw", "run", "bench-fixed", "--port", port,
-               "--out", str(out), "--quiet", *extra]  # fmt: skip
+               "--out", str(out), *(["--quiet"] if quiet else []), *extra]  # fmt: skip
     return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=ENV)  # fmt: skip
 
@@ -92,9 +92,12 @@ def test_hw_run_bench_fixed_matches_the_simulation(emulator, tmp_path):
     # the simulation first: run beside the real-time bus it would take the emulator's core
     simulated = run_scenario("bench-fixed", build_config("bench-fixed"), tmp_path / "sim",
                              replay=False, report=False)  # fmt: skip
-    run = hw_run(emulator.port, tmp_path / "hw")
+    run = hw_run(emulator.port, tmp_path / "hw", quiet=False)
     out, err = run.communicate(timeout=120)
     assert run.returncode == 0, err
+    # the summary a simulated run prints, from the hardware run's own folder
+    assert out.startswith("ran bench-fixed on ") and f"results in {tmp_path / 'hw'}/" in out, out
+    assert "SAFE" in out or "switch_count" in out, out
     folder = tmp_path / "hw"
     assert {"config.toml", "metrics.json", "log.npz", "fixed_reference.png",
             "report.html"} <= {p.name for p in folder.iterdir()}  # fmt: skip

@@ -117,3 +117,13 @@ def test_fixed_reference_stays_off_the_motor_limit_and_the_spring_stop(runs, joi
     held = config.scenario.reference_deg
     room = min(held - lower, upper - held)
     assert metrics["max_deviation_deg"] - metrics["peak_spring_deflection_deg"] < room
+
+
+def test_compare_quiet_prints_where_the_results_are_only(tmp_path, capsys):
+    from sea_arm.cli import main
+
+    assert main(["compare", "bench-fixed", "--out", str(tmp_path / "c"), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    folder = tmp_path / "c"
+    assert out == f"results in {folder}/: compare.json, compare.csv and one folder per run\n"
+    assert (tmp_path / "c" / "compare.json").is_file()
