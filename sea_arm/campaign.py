@@ -35,6 +35,10 @@ from .outputs import check_out_folder, refuse_link, write_atomic
 from .population import RANGES, Person, peak_servo_load, verdict
 from .runner import _jsonable
 
+MAX_SAMPLES = 10_000_000  # people in one campaign (its rows.jsonl: about 10 GB)
+MAX_WORKERS = 256  # processes of the local pool
+# what a campaign writes in its folder (anything else there is someone else's)
+CAMPAIGN_FILES = {"campaign.json", "rows.jsonl", "summary.json", "envelope.png", "worst", ".lock"}
 SCENARIOS = ("handshake",)  # campaigns draw people for these scenarios
 # How exactly each sample is simulated (``--fidelity``), as settings laid under ``--set``:
 # - exact: the reference model, physics at 1 kHz;
@@ -363,12 +367,18 @@ def run_campaign(
     ``fidelity``: a key of :data:`FIDELITIES`."""
     if scenario not in SCENARIOS:
         raise ConfigError("scenario", scenario, f"a campaign scenario: {', '.join(SCENARIOS)}")
-    if samples < 1:
-        raise ConfigError("--samples", samples, "an integer >= 1")
+    if not 1 <= samples <= MAX_SAMPLES:
+        raise ConfigError("--samples", samples, f"an integer in 1..{MAX_SAMPLES}")
     if seed < 0:
         raise ConfigError("--seed", seed, "an integer >= 0")
     if backend not in ("local", "dask"):
         raise ConfigError("--backend", backend, "local or dask")
+    if backend == "local" and (scheduler or any(tls.values() if tls else ())):
+        raise ConfigError("--scheduler" if scheduler else "--tls-*", scheduler or "given",
+                          "only with --backend dask (the local pool has no scheduler)")  # fmt: skip
+    if backend == "dask" and scheduler and scheduler.partition("://")[0] not in ("tcp", "tls"):
+        raise ConfigError("--scheduler", scheduler, "a Dask scheduler address, tls://HOST:PORT "
+                          "or tcp://HOST:PORT")  # fmt: skip
     if backend == "dask" and not scheduler:
         raise ConfigError(
             "--scheduler", scheduler, "a Dask scheduler address, tls://HOST:PORT or tcp://HOST:PORT"
@@ -376,8 +386,8 @@ def run_campaign(
     if backend == "dask" and scheduler:
         _security(scheduler, tls)  # the certificates, checked before any work
     workers = workers if workers is not None else (os.cpu_count() or 1)
-    if workers < 1:
-        raise ConfigError("--workers", workers, "an integer >= 1")
+    if not 1 <= workers <= MAX_WORKERS:
+        raise ConfigError("--workers", workers, f"an integer in 1..{MAX_WORKERS} (processes)")
     if fidelity not in FIDELITIES:
         raise ConfigError("--fidelity", fidelity, f"one of {', '.join(FIDELITIES)}")
     user_sets = tuple(sets)
@@ -389,7 +399,13 @@ def run_campaign(
         _check_validated(scenario, fidelity, base, vary)
     all_samples = draw_samples(samples, seed, vary, base.population.ranges())
     out = Path(out)
-    check_out_folder(out)
+    check_out_folder(out, replaced=False)  # a campaign grows in its folder (resumable)
+    if out.is_dir() and not (out / "campaign.json").exists():
+        others = sorted(set(os.listdir(out)) - CAMPAIGN_FILES)
+        if others:
+            shown = ", ".join(others[:3]) + (", ..." if len(others) > 3 else "")
+            raise ConfigError("--out", str(out), f"a new or empty folder, or a campaign's (it "
+                              f"holds {shown} and no campaign.json)")  # fmt: skip
     out.mkdir(exist_ok=True)
     manifest = {
         "scenario": scenario,

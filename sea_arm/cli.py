@@ -25,24 +25,33 @@ DEFAULT_RUNS = Path("runs")
 
 
 def _progress_bar(description: str, enabled: bool):
+    """``(update, close)`` of a progress bar on stderr that appears with the first update (a
+    refusal before any work prints its one line alone)."""
     if not enabled:
         return None, lambda: None
-    from tqdm import tqdm
-
-    bar = tqdm(
-        total=100,
-        desc=description,
-        unit="%",
-        file=sys.stderr,
-        leave=False,
-        bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}",
-    )
+    bar = None
 
     def update(fraction: float) -> None:
+        nonlocal bar
+        if bar is None:
+            from tqdm import tqdm
+
+            bar = tqdm(
+                total=100,
+                desc=description,
+                unit="%",
+                file=sys.stderr,
+                leave=False,
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}<{remaining}",
+            )
         bar.n = round(100 * fraction)
         bar.refresh()
 
-    return update, bar.close
+    def close() -> None:
+        if bar is not None:
+            bar.close()
+
+    return update, close
 
 
 def _numbers(metrics: dict) -> list[str]:
@@ -106,11 +115,34 @@ def cmd_list(_args) -> int:
     return 0
 
 
+MAX_POSES = 100_000  # sea-arm check / validate: more is hours of work, not more evidence
+
+
+def _out_arg(text: str) -> str:
+    """An output path as argparse takes it: not empty, every name within the file system's
+    255 bytes (refused as a usage error, before any work)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an output path, not an empty string")
+    for part in Path(text).parts:
+        if len(os.fsencode(part)) > 255:
+            raise argparse.ArgumentTypeError(
+                f"names of at most 255 bytes ({part[:20]}... has {len(os.fsencode(part))})"
+            )
+    return text
+
+
+def _inputs(config_file, config) -> list[str]:
+    """The files a run reads: its --config and the springs' designs and curves."""
+    from .config import input_files
+
+    return [str(config_file)] * bool(config_file) + input_files(config)
+
+
 def run_one(name: str, out: Path, config_file, sets, seed, quiet: bool, replay=True) -> dict:
     from .runner import build_config, run_scenario
 
     config = build_config(name, config_file, sets, seed)  # validates before any work
-    check_out_folder(out)
+    check_out_folder(out, inputs=_inputs(config_file, config))
     update, close = _progress_bar(name, not quiet)
     try:
         metrics = run_scenario(name, config, out, update, replay=replay)
@@ -148,8 +180,8 @@ def cmd_run(args) -> int:
     from .runner import build_config
     from .viz.live import LiveWindow, ViewerError
 
-    build_config(args.scenario, args.config, args.set or [], args.seed)  # no server for bad input
-    check_out_folder(out)
+    config = build_config(args.scenario, args.config, args.set or [], args.seed)  # no server
+    check_out_folder(out, inputs=_inputs(args.config, config))  # for bad input
     try:
         live = LiveWindow(args.viz_host)
     except ViewerError as err:
@@ -218,6 +250,7 @@ def cmd_report(args) -> int:
 def cmd_demo(args) -> int:
     """The main job with its defaults: every scenario, results under runs/demo/."""
     root = Path(args.out) if args.out else DEFAULT_RUNS / "demo"
+    check_out_folder(root, replaced=False)  # one results folder per scenario in it
     for scenario in scenarios.all_scenarios():
         run_one(scenario.name, root / scenario.name, None, [], None, args.quiet)
     print(f"demo done: one folder per scenario in {root}/")
@@ -284,13 +317,14 @@ def cmd_seaify(args) -> int:
         if name in joints:
             raise ConfigError("--joint", item, f"each joint once ('{name}' is given twice)")
         joints[name] = preset or DEFAULT_PRESET
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        try:
+    caught: list = []
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
             result = seaify(args.urdf, joints, args.out, args.presets, force=args.force,
                             package_dirs=args.package_path or ())  # fmt: skip
-        finally:
-            _print_warnings(caught, skip=(SizingWarning,))  # the check's lines follow
+    finally:  # out of the recording block: a warning passed on is shown, not recorded again
+        _print_warnings(caught, skip=(SizingWarning,))  # the check's lines follow
     for name, preset in result.items():
         print(
             f"{name}: {name}_motor -> {name}_hub -> {name}_spring "
@@ -311,11 +345,19 @@ def cmd_check(args) -> int:
     hold its link."""
     from .config import read_sea_toml
     from .model import RobotModel
+    from .seaify import check_urdf_file
     from .sizing import REFUSED, check_design
 
     urdf = Path(args.urdf)
+    if not (1 <= args.poses <= MAX_POSES):
+        raise ConfigError("--poses", args.poses, f"an integer in 1..{MAX_POSES}")
+    if args.seed < 0:
+        raise ConfigError("--seed", args.seed, "an integer >= 0")
+    if urdf.is_dir():
+        raise ConfigError("URDF", args.urdf, "a URDF file, not a folder")
     if not urdf.is_file():
         raise ConfigError("URDF", args.urdf, "an existing URDF file (no such file)")
+    check_urdf_file(urdf)
     model = RobotModel(urdf)
     if not model.seas:
         raise ConfigError("URDF", args.urdf, "a URDF with SEAs (J_motor / J_spring): seaify it")
@@ -325,8 +367,6 @@ def cmd_check(args) -> int:
     if missing:
         raise ConfigError("SEA_TOML", str(sea_toml),
                           f"servos and springs tables for {', '.join(missing)}")  # fmt: skip
-    if args.poses < 1:
-        raise ConfigError("--poses", args.poses, "an integer >= 1")
     checks = check_design(model, servos, springs, other_poses=args.poses, seed=args.seed)
     for check in checks.values():
         print(check.line())
@@ -440,7 +480,7 @@ def _add_pfl_parser(sub) -> None:
                      help=f"one of {', '.join(pfl_names)}")  # fmt: skip
     pfl.add_argument("--region", choices=REGION_NAMES,
                      help="only this body region (default: all five)")  # fmt: skip
-    pfl.add_argument("--out", help="results folder (default runs/pfl-SCENARIO)")
+    pfl.add_argument("--out", type=_out_arg, help="results folder (default runs/pfl-SCENARIO)")
     pfl.add_argument("--json", action="store_true", help="print the result as JSON")
     pfl.add_argument("--run-scaled", action="store_true",
                      help="also run the gesture slowed to the speed scale that complies "
@@ -511,8 +551,8 @@ def cmd_bench(args) -> int:
 def cmd_validate(args) -> int:
     from .validation import run_validation
 
-    if args.poses < 1:
-        raise ConfigError("--poses", args.poses, "an integer >= 1")
+    if not (1 <= args.poses <= MAX_POSES):
+        raise ConfigError("--poses", args.poses, f"an integer in 1..{MAX_POSES}")
     if args.seed < 0:
         raise ConfigError("--seed", args.seed, "an integer >= 0")
     if not 500.0 <= args.rate_hz <= 20000.0:
@@ -653,7 +693,7 @@ def cmd_identify(args) -> int:
                                                       args.hard_stop_deg)))  # fmt: skip
     recording = read_recording(args.log, args.joint, facts, args.lever_m)
     out = Path(args.out) if args.out else DEFAULT_RUNS / f"identify-{Path(args.log).stem}"
-    check_out_folder(out)
+    check_out_folder(out, inputs=[args.log])
     ident = identify(recording, args.seed, args.replicates)
     with staged_folder(out) as stage:
         files = write(ident, stage)
@@ -713,7 +753,7 @@ def cmd_hw_run(args) -> int:
         raise ConfigError("--settle-s", args.settle_s, "a number of seconds in [0, 60]")
     options = _hw_options(args)
     out = Path(args.out) if args.out else DEFAULT_RUNS / f"hw-{args.scenario}"
-    check_out_folder(out)
+    check_out_folder(out, inputs=_inputs(args.config, config))
     signal.signal(signal.SIGHUP, _terminate)  # a closed terminal stops the run as Ctrl-C does
     try:
         metrics = run_on_hardware(args.scenario, config, out, options)
@@ -817,18 +857,24 @@ def _add_spring_parser(sub) -> None:
                      metavar=("MIN", "MAX", "STEP"), help="coil thickness (Table 3)")  # fmt: skip
     des.add_argument("--modulus-factor", type=float, default=1.0,
                      help="effective-modulus factor for infill/anisotropy")  # fmt: skip
-    des.add_argument("--out", required=True, help="folder for spring.toml, spring.stl, ...")
+    des.add_argument(
+        "--out", type=_out_arg, required=True, help="folder for spring.toml, spring.stl, ..."
+    )
     des.add_argument("--json", action="store_true", help="print the result as JSON")
     des.set_defaults(func=cmd_spring_design)
     ana = spring_sub.add_parser("analyse", help="FEA of one geometry ([geometry] table)")
     ana.add_argument("geometry", help="TOML file with a [geometry] table, e.g. a spring.toml")
     ana.add_argument("--max-torque-nm", type=float, help="load case (default: the file's, 0.64)")
-    ana.add_argument("--out", help="also write spring.toml, spring.stl and figures here")
+    ana.add_argument(
+        "--out", type=_out_arg, help="also write spring.toml, spring.stl and figures here"
+    )
     ana.add_argument("--json", action="store_true", help="print the result as JSON")
     ana.set_defaults(func=cmd_spring_analyse)
     conv = spring_sub.add_parser("convergence", help="mesh-convergence study of one geometry")
     conv.add_argument("geometry", help="TOML file with a [geometry] table, e.g. a spring.toml")
-    conv.add_argument("--out", required=True, help="folder for convergence.json and .png")
+    conv.add_argument(
+        "--out", type=_out_arg, required=True, help="folder for convergence.json and .png"
+    )
     conv.add_argument("--solid", action="store_true", help="also compare with a 3D solid model")
     conv.add_argument("--json", action="store_true", help="print the study as JSON")
     conv.set_defaults(func=cmd_spring_convergence)
@@ -842,7 +888,7 @@ def _add_identify_parser(sub) -> None:
                      help="a run folder (log.npz + config.toml, e.g. of bench-identify) or a CSV "
                      "file (time_s, goal_deg, servo_deg, spring_deg[, applied_torque_nm | "
                      "mass_g]; see the README)")  # fmt: skip
-    ide.add_argument("--out", help="results folder (default runs/identify-NAME)")
+    ide.add_argument("--out", type=_out_arg, help="results folder (default runs/identify-NAME)")
     ide.add_argument("--json", action="store_true", help="print the results as JSON")
     ide.add_argument("--joint", help="the SEA to identify (default: the run's, or bench)")
     ide.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
@@ -893,7 +939,7 @@ def _add_hw_parser(sub, names: list[str]) -> None:
                      help="bench-fixed, bench-sine or bench-sine-disturbed")  # fmt: skip
     bus_options(run, True)
     run.add_argument("--seed", type=int, help="random seed (default 0)")
-    run.add_argument("--out", help="results folder (default runs/hw-SCENARIO)")
+    run.add_argument("--out", type=_out_arg, help="results folder (default runs/hw-SCENARIO)")
     run.add_argument("--no-watchdog", action="store_true",
                      help="no torque-off watchdog (a SIGKILL then leaves torque on)")  # fmt: skip
     run.add_argument("--move-s", type=float, default=2.0,
@@ -960,7 +1006,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     run = sub.add_parser("run", help="run one scenario")
     run.add_argument("scenario", choices=names, metavar="SCENARIO", help=scenario_help)
-    run.add_argument("--out", help="results folder (default runs/SCENARIO)")
+    run.add_argument("--out", type=_out_arg, help="results folder (default runs/SCENARIO)")
     run.add_argument("--config", help="TOML file laid over the defaults")
     run.add_argument(
         "--set",
@@ -990,6 +1036,7 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("runs", nargs="+", help="run folders")
     rep.add_argument(
         "--out",
+        type=_out_arg,
         help="output file (default DIR/report.html, or compare-report.html in the folder that "
         "holds the runs)",
     )
@@ -1004,7 +1051,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="controller: sea-hybrid, sea-pid, rigid; joint: the bench and each "
         "arm SEA joint in single-joint mode",
     )
-    comp.add_argument("--out", help="results folder (default runs/compare-SCENARIO-BY)")
+    comp.add_argument(
+        "--out", type=_out_arg, help="results folder (default runs/compare-SCENARIO-BY)"
+    )
     comp.add_argument("--set", action="append", metavar="KEY=VALUE",
                       help="override one key in every run (repeatable)")  # fmt: skip
     comp.add_argument("--seed", type=int, help="random seed (default 0)")
@@ -1023,7 +1072,7 @@ def build_parser() -> argparse.ArgumentParser:
         "ph54-100-eq1, ph54-200-eq1, or a table of --presets",
     )
     sea.add_argument("--presets", help="TOML file of presets (see sea_arm/seaify.py)")
-    sea.add_argument("--out", required=True,
+    sea.add_argument("--out", type=_out_arg, required=True,
                      help="output URDF, in an existing folder (it is not created)")  # fmt: skip
     sea.add_argument("--force", action="store_true",
                      help="write the output although the design check finds a joint that cannot "
@@ -1081,13 +1130,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     camp.add_argument("--set", action="append", metavar="KEY=VALUE",
                       help="override one key of the base configuration (repeatable)")  # fmt: skip
-    camp.add_argument("--out", required=True,
+    camp.add_argument("--out", type=_out_arg, required=True,
                       help="campaign folder (the same command resumes it)")  # fmt: skip
     camp.add_argument("--quiet", action="store_true", help="no progress bar")
     camp.set_defaults(func=cmd_campaign)
 
     demo = sub.add_parser("demo", help="run every scenario with its defaults into runs/demo/")
-    demo.add_argument("--out", help="results folder (default runs/demo)")
+    demo.add_argument("--out", type=_out_arg, help="results folder (default runs/demo)")
     demo.add_argument("--quiet", action="store_true", help="no progress bars and no summaries")
     demo.set_defaults(func=cmd_demo)
 

@@ -16,6 +16,7 @@ from pathlib import Path
 from . import scenarios
 from .config import CONTROLLER_MODES
 from .errors import ConfigError
+from .outputs import staged_folder
 from .presets import ROBOTS
 from .runner import _jsonable, build_config, run_scenario
 from .tables import flatten
@@ -50,22 +51,29 @@ def compare(
     validated) before the first run starts."""
     sets = list(sets or [])
     plan = variants(scenario_name, by)
+    if by == "controller":
+        for assignment in sets:
+            if assignment.partition("=")[0].strip() == "controller.mode":
+                raise ConfigError("--set", assignment, "no controller.mode with --by controller "
+                                  "(each run sets its own)")  # fmt: skip
     configs = {label: build_config(scenario_name, sets=sets + extra, seed=seed)
                for label, extra in plan.items()}  # fmt: skip
-    out = Path(out_dir)
     table = {}
-    for k, (label, config) in enumerate(configs.items()):
-        metrics = run_scenario(scenario_name, config, out / label.replace(".", "_"))
-        table[label] = flatten(metrics)
-        if progress is not None:
-            progress((k + 1) / len(configs))
-    keys = sorted({key for row in table.values() for key in row})
-    (out / "compare.json").write_text(json.dumps(_jsonable(table), indent=2) + "\n")
-    with (out / "compare.csv").open("w", newline="") as handle:
-        writer = csv.writer(handle)
-        writer.writerow(["metric", *table])
-        for key in keys:
-            writer.writerow([key, *(table[label].get(key, "") for label in table)])
+    # the runs and the tables replace OUT whole once all are written (an earlier comparison
+    # never mixes with this one)
+    with staged_folder(Path(out_dir)) as out:
+        for k, (label, config) in enumerate(configs.items()):
+            metrics = run_scenario(scenario_name, config, out / label.replace(".", "_"))
+            table[label] = flatten(metrics)
+            if progress is not None:
+                progress((k + 1) / len(configs))
+        keys = sorted({key for row in table.values() for key in row})
+        (out / "compare.json").write_text(json.dumps(_jsonable(table), indent=2) + "\n")
+        with (out / "compare.csv").open("w", newline="") as handle:
+            writer = csv.writer(handle)
+            writer.writerow(["metric", *table])
+            for key in keys:
+                writer.writerow([key, *(table[label].get(key, "") for label in table)])
     return table
 
 

@@ -664,3 +664,9 @@ def read_sea_toml(
             _check(isinstance(table, dict), f"{section}.{name}", table, "a table")
             tables[name] = from_dict(cls, table, f"{section}.{name}")
     return out
+
+
+def input_files(config: Config) -> list[str]:
+    """The files a run of ``config`` reads (springs' designs and curves)."""
+    return [path for spring in config.springs.values()
+            for path in (spring.design, spring.curve_csv) if path]  # fmt: skip

@@ -16,15 +16,26 @@ import os
 import shutil
 import stat
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 
 from .errors import ConfigError
 
+# Every folder :func:`staged_folder` writes holds this file: the next run into the folder may
+# replace it whole. A folder without it (and without the results of an earlier release, see
+# :data:`EARLIER_RESULTS`) is someone else's and is never replaced.
+MARKER = ".sea-arm"
+EARLIER_RESULTS = ("metrics.json", "compare.json", "identification.json", "spring.toml")
 
-def check_out_folder(out: Path, key: str = "--out") -> None:
+
+def check_out_folder(
+    out: Path, key: str = "--out", inputs: Iterable[str | Path] = (), replaced: bool = True
+) -> None:
     """Refuse, in one line, an output folder that cannot hold results: a symlink, an existing
-    file, or a path whose parent cannot be created."""
+    file, or a path whose parent cannot be created. With ``replaced`` (the results replace the
+    folder whole, :func:`staged_folder`) also one that is the current folder or above it, one
+    that holds any of ``inputs`` (files the run reads), and one that holds files sea-arm did
+    not write."""
     if out.is_symlink():
         raise ConfigError(key, str(out), "a folder, not a symlink (results are never written "
                           "through a link)")  # fmt: skip
@@ -35,11 +46,35 @@ def check_out_folder(out: Path, key: str = "--out") -> None:
         parent.mkdir(parents=True, exist_ok=True)
     except OSError as err:
         raise ConfigError(key, str(out), f"a folder that can be created ({err.strerror})") from None
-    if not os.access(parent, os.W_OK | os.X_OK) or not _can_create_in(parent):
+    if not os.access(parent, os.W_OK | os.X_OK) or not can_create_in(parent):
         raise ConfigError(key, str(out), f"a folder in a writable place ({parent} is not)")
+    if replaced:
+        _check_replaceable(out, key, inputs)
 
 
-def _can_create_in(parent: Path) -> bool:
+def _check_replaceable(out: Path, key: str, inputs: Iterable[str | Path]) -> None:
+    """The checks of a folder the results will replace whole (:func:`check_out_folder`)."""
+    where = out.resolve()
+    here = Path.cwd().resolve()
+    if where == here or where in here.parents:
+        raise ConfigError(key, str(out), "a folder other than the current one or one above it "
+                          "(the results replace their folder whole)")  # fmt: skip
+    for path in inputs:
+        if path and (Path(path).resolve() == where or where in Path(path).resolve().parents):
+            raise ConfigError(key, str(out), f"a folder that does not hold this run's input "
+                              f"{path} (the results replace their folder whole)")  # fmt: skip
+    if not out.is_dir():
+        return
+    entries = sorted(os.listdir(out))
+    ours = (out / MARKER).is_file() or any((out / name).is_file() for name in EARLIER_RESULTS)
+    if entries and not ours:
+        shown = ", ".join(entries[:3]) + (", ..." if len(entries) > 3 else "")
+        raise ConfigError(key, str(out), f"a new or empty folder, or results sea-arm wrote: it "
+                          f"holds {shown}, which the results would replace (another --out, or "
+                          "empty it first)")  # fmt: skip
+
+
+def can_create_in(parent: Path) -> bool:
     """Whether a folder can be made in ``parent`` (``os.access`` says yes for root in /proc)."""
     try:
         probe = tempfile.mkdtemp(prefix=".sea-arm-probe-", dir=parent)
@@ -60,6 +95,9 @@ def staged_folder(out: Path, key: str = "--out") -> Iterator[Path]:
     except OSError as err:
         raise ConfigError(key, str(out), f"a folder that can be written ({err.strerror})") from None
     try:
+        (stage / MARKER).write_text(
+            "sea-arm results: the next run into this folder replaces it whole\n"
+        )
         yield stage
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)

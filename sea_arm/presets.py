@@ -88,8 +88,8 @@ ROBOTS = {
         },
         # Thresholds: the elbow 0.2 N m, about 0.9 N at the palm; the shoulder 0.7 N m, about
         # 1.6 N at the palm of the outstretched arm. The shoulder's estimate at gesture speed
-        # reaches 0.54 N m untouched (the inertial term on a 0.3 deg encoder), so 0.5 N m gave
-        # a false switch in the handshake. Modelling choices.
+        # reaches 0.40 N m untouched (handshake-nominal; the inertial term on a 0.3 deg encoder;
+        # earlier releases measured 0.54 N m and a false switch at 0.5 N m). Modelling choices.
         {"shoulder_pitch": 0.7, "elbow": 0.2},
         # Shoulder: eq. 1 for the MX-64 (0.7 x 2.19 N m / 10 deg); elbow: the paper's spring.
         {"shoulder_pitch": _eq1_ks("MX-64"), "elbow": PAPER_KS_NM_PER_DEG},

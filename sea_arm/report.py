@@ -18,7 +18,7 @@ from pathlib import Path
 import tomllib
 
 from .errors import ConfigError
-from .outputs import read_inside, refuse_link, write_atomic
+from .outputs import can_create_in, read_inside, refuse_link, write_atomic
 from .tables import flatten
 from .verdict import JOINT_ROWS, judge
 
@@ -164,6 +164,19 @@ def _config(run: Path) -> tuple[dict, str]:
         raise ConfigError("report", str(path), f"valid TOML ({err})") from None
 
 
+def _check_report_path(out: Path) -> None:
+    """One line for an output the report cannot be, or must not replace: a folder, a file that
+    is not a report, a path whose folder does not exist or cannot be written."""
+    if out.is_dir() or not out.name:
+        raise ConfigError("--out", str(out), "a file name ending in .html (this is a folder)")
+    if out.suffix.lower() not in (".html", ".htm"):
+        raise ConfigError("--out", str(out), "a file name ending in .html")
+    if not out.parent.is_dir():
+        raise ConfigError("--out", str(out), f"a file in an existing folder ({out.parent} is not)")
+    if not os.access(out.parent, os.W_OK | os.X_OK) or not can_create_in(out.parent):
+        raise ConfigError("--out", str(out), f"a file in a writable folder ({out.parent} is not)")
+
+
 def write_report(
     runs: list[str | Path], out: str | Path | None = None, titles: list[str] | None = None
 ) -> Path:
@@ -177,6 +190,7 @@ def write_report(
     verdicts = [judge(metrics, config) for metrics, config, _ in loaded]
     out = Path(out) if out is not None else default_report_path(runs)
     refuse_link(out, "report")
+    _check_report_path(out)
     single = len(runs) == 1
     names = " vs ".join(titles)
     parts = [

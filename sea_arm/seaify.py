@@ -201,6 +201,7 @@ def seaify(
     robot = tree.getroot()
     if robot.tag != "robot":
         raise ModelError(f"{urdf_in} is not a valid URDF: its root is <{robot.tag}>, not <robot>")
+    check_urdf_tree(robot, source.name)
     by_name = {j.get("name"): j for j in robot.findall("joint")}
     links = {link.get("name") for link in robot.findall("link")}
     existing = [n[: -len(MOTOR)] for n in by_name if n.endswith(MOTOR) and
@@ -272,6 +273,71 @@ def seaify(
                          "springs": {n: to_dict(c) for n, c in springs.items()}}),
     )  # fmt: skip
     return SeaifyResult(used, checks, notes, missing)
+
+
+def _numbers(text: str | None, count: int) -> list[float] | None:
+    """``count`` finite numbers from a URDF attribute, or None."""
+    try:
+        values = [float(v) for v in (text or "").split()]
+    except ValueError:
+        return None
+    return values if len(values) == count and all(map(math.isfinite, values)) else None
+
+
+def check_urdf_file(path: Path) -> None:
+    """:func:`check_urdf_tree` of a URDF file (one line if it is not XML)."""
+    try:
+        robot = ET.parse(str(path)).getroot()
+    except (ET.ParseError, OSError) as err:
+        raise ModelError(f"{path} is not a valid URDF: {err}") from None
+    check_urdf_tree(robot, Path(path).name)
+
+
+def check_urdf_tree(robot: ET.Element, file: str) -> None:
+    """One line for what would make the model meaningless: a joint or link name used twice, a
+    joint axis that is not a direction, limits with lower above upper, a negative or non-finite
+    mass or inertia (urdfdom and Pinocchio would accept some of these and fail later)."""
+    for tag in ("joint", "link"):
+        seen: set[str] = set()
+        for element in robot.findall(tag):
+            name = element.get("name")
+            if name in seen:
+                raise ModelError(f"{file}: two {tag}s are named '{name}' (each name once)")
+            seen.add(name)
+    for joint in robot.findall("joint"):
+        name, kind = joint.get("name"), joint.get("type")
+        if kind in ("fixed", "floating"):
+            continue
+        axis_el = joint.find("axis")
+        if axis_el is not None:
+            axis = _numbers(axis_el.get("xyz"), 3)
+            if axis is None or math.hypot(*axis) < 1e-12:
+                raise ModelError(f"{file}: joint '{name}' has axis xyz={axis_el.get('xyz')!r}: "
+                                 "expected three finite numbers, not all zero")  # fmt: skip
+        limit = joint.find("limit")
+        if limit is not None and kind in ("revolute", "prismatic"):
+            lower, upper = (_numbers(limit.get(k, "0"), 1) for k in ("lower", "upper"))
+            if lower is None or upper is None or lower[0] > upper[0]:
+                raise ModelError(f"{file}: joint '{name}' has limits lower={limit.get('lower')} "
+                                 f"upper={limit.get('upper')}: expected finite numbers with "
+                                 "lower <= upper")  # fmt: skip
+    for link in robot.findall("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        mass_el = inertial.find("mass")
+        mass = _numbers(mass_el.get("value") if mass_el is not None else "0", 1)
+        if mass is None or mass[0] < 0:
+            raise ModelError(f"{file}: link '{link.get('name')}' has mass "
+                             f"{mass_el.get('value') if mass_el is not None else None}: expected a "
+                             "finite number >= 0 [kg]")  # fmt: skip
+        inertia = inertial.find("inertia")
+        if inertia is not None:
+            diagonal = [_numbers(inertia.get(k, "0"), 1) for k in ("ixx", "iyy", "izz")]
+            if any(d is None or d[0] < 0 for d in diagonal):
+                raise ModelError(f"{file}: link '{link.get('name')}' has inertia ixx/iyy/izz "
+                                 f"{[inertia.get(k) for k in ('ixx', 'iyy', 'izz')]}: expected "
+                                 "finite numbers >= 0 [kg m^2]")  # fmt: skip
 
 
 def _refuse_joint(name: str, by_name: dict, existing: list[str], file: str) -> None:

@@ -48,13 +48,51 @@ CASES = {
     "seed below zero": (["run", "bench-fixed", "--seed", "-1"], "seed"),
     "a 500 kg payload": (["run", "arm-hold", "--set", "plant.payload_kg=500"], "plant.payload_kg"),
     "threshold nan": (["run", "bench-fixed", "--set", "springs.bench.tau0_nm=nan"], "tau0_nm"),
+    # output folders: someone else's files are never replaced, nor the folder a user stands in
+    "out holds someone's files": (["run", "bench-fixed", "--out", "mine"], "--out"),
+    "out is the current folder": (["run", "bench-fixed", "--out", "."], "--out"),
+    "out is an empty string": (["run", "bench-fixed", "--out", ""], "--out"),
+    "out holds the run's input": (["run", "bench-fixed", "--set",
+                                   "springs.bench.curve_csv=mine/curve.csv", "--out", "mine"],
+                                  "mine/curve.csv"),
+    "campaign into someone's folder": (["campaign", "handshake", "--samples", "2", "--out",
+                                        "mine"], "--out"),
+    "campaign of 100000 workers": (["campaign", "handshake", "--samples", "2", "--workers",
+                                    "100000", "--out", "c"], "--workers"),
+    "campaign of a trillion people": (["campaign", "handshake", "--samples", "999999999999",
+                                       "--out", "c"], "--samples"),
+    "a scheduler for the local pool": (["campaign", "handshake", "--samples", "2", "--scheduler",
+                                        "tcp://127.0.0.1:1", "--out", "c"], "--scheduler"),
+    "an http scheduler": (["campaign", "handshake", "--samples", "2", "--backend", "dask",
+                           "--scheduler", "http://x", "--out", "c"], "--scheduler"),
+    "compare overriding its controllers": (["compare", "bench-fixed", "--set",
+                                            "controller.mode=rigid", "--out", "cmp"],
+                                           "controller.mode"),
+    "seaify a zero axis": (["seaify", "zero.urdf", "--joint", "j1", "--out", "x.urdf"], "axis"),
+    "seaify crossed limits": (["seaify", "lim.urdf", "--joint", "j1", "--out", "x.urdf"],
+                              "lower"),
+    "check a folder": (["check", "mine"], "URDF"),
+    "check seed below zero": (["check", ARM, "--seed", "-1"], "--seed"),
 }  # fmt: skip
+LINK = (
+    '<link name="{}"><inertial><mass value="0.05"/><inertia ixx="1e-4" iyy="1e-4" '
+    'izz="1e-4" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+)
+BAD_URDF = ('<robot name="r">' + LINK.format("base") + LINK.format("l1") +
+            '<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>'
+            '<axis xyz="{axis}"/><limit lower="{lower}" upper="1.5" effort="5" velocity="5"/>'
+            "</joint></robot>")  # fmt: skip
 
 
 @pytest.mark.parametrize("argv, key", list(CASES.values()), ids=list(CASES))
 def test_bad_input_is_one_line_and_leaves_nothing(argv, key, tmp_path):
     (tmp_path / "afile").write_text("not a folder")
     (tmp_path / "bad.toml").write_text("garbage = [\n")
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "notes.txt").write_text("precious")
+    (tmp_path / "mine" / "curve.csv").write_text("deflection_deg,torque_nm\n0,0\n5,0.33\n10,0.66\n")
+    (tmp_path / "zero.urdf").write_text(BAD_URDF.format(axis="0 0 0", lower=-1.5))
+    (tmp_path / "lim.urdf").write_text(BAD_URDF.format(axis="0 0 1", lower=2.0))
     before = sorted(p.name for p in tmp_path.iterdir())
     done = subprocess.run([sys.executable, "-m", "sea_arm.cli", *argv], cwd=tmp_path,
                           capture_output=True, text=True, timeout=120)  # fmt: skip
@@ -64,6 +102,7 @@ def test_bad_input_is_one_line_and_leaves_nothing(argv, key, tmp_path):
     assert key in lines[0] and "Traceback" not in done.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
     assert (tmp_path / "afile").read_text() == "not a folder"
+    assert sorted(p.name for p in (tmp_path / "mine").iterdir()) == ["curve.csv", "notes.txt"]
 
 
 def _parsers(parser):

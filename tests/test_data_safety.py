@@ -6,6 +6,7 @@ from __future__ import annotations
 import errno
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -209,7 +210,8 @@ def test_campaign_symlinks_are_refused_and_commands_quoted(tmp_path):
     victim = tmp_path / "victim"
     victim.mkdir()
     out = tmp_path / "a b;touch X"
-    out.mkdir()
+    run_campaign("handshake", 1, SEED, out, workers=1)  # a campaign's folder, then a link in it
+    shutil.rmtree(out / "worst")
     (out / "worst").symlink_to(victim)
     with pytest.raises(ConfigError, match="not a symlink"):
         run_campaign("handshake", 2, SEED, out, workers=1)
@@ -362,3 +364,43 @@ def test_a_campaign_on_a_tls_cluster(tmp_path):
         read_rows(tmp_path / "local" / "rows.jsonl")
     )
     assert local["rows"] == 2
+
+
+def test_results_replace_only_what_sea_arm_wrote(tmp_path, monkeypatch):
+    """A folder the results replace whole must be new, empty or sea-arm's own; never the folder
+    the user stands in, nor one holding the run's input; a report goes to an .html file."""
+    from sea_arm.outputs import MARKER, check_out_folder
+    from sea_arm.report import _check_report_path
+
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("precious")
+    with pytest.raises(ConfigError, match=r"holds notes.txt, which the results would replace"):
+        check_out_folder(mine)
+    check_out_folder(mine, replaced=False)  # a campaign or a demo writes beside them
+    recording = tmp_path / "recording"
+    recording.mkdir()
+    (recording / MARKER).write_text("")
+    with pytest.raises(ConfigError, match="does not hold this run's input"):
+        check_out_folder(recording, inputs=[recording])  # identify REC --out REC
+    with pytest.raises(ConfigError, match="does not hold this run's input"):
+        check_out_folder(tmp_path, inputs=[recording / "log.csv"])
+    monkeypatch.chdir(recording)
+    for here in (".", "..", str(recording)):
+        with pytest.raises(ConfigError, match="other than the current one"):
+            check_out_folder(Path(here))
+    for bad, why in ((tmp_path, "this is a folder"), (tmp_path / "x.txt", "ending in .html"),
+                     (tmp_path / "no" / "x.html", "existing folder")):  # fmt: skip
+        with pytest.raises(ConfigError, match=why):
+            _check_report_path(bad)
+
+
+def test_a_comparison_replaces_the_last_one_whole(tmp_path):
+    from sea_arm.compare import compare
+
+    out = tmp_path / "cmp"
+    compare("bench-fixed", "controller", out)
+    (out / "rigid" / "stale.png").write_bytes(b"")  # a leftover of an earlier comparison
+    compare("bench-fixed", "controller", out)
+    assert not (out / "rigid" / "stale.png").exists()
+    assert sorted(p.name for p in out.iterdir() if p.is_dir()) == ["rigid", "sea-hybrid", "sea-pid"]

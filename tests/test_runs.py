@@ -61,3 +61,20 @@ def test_run_writes_config_metrics_and_log(tmp_path, capsys):
 def test_list_names_the_scenarios(capsys):
     assert main(["list"]) == 0
     assert "arm-hold" in capsys.readouterr().out
+
+
+def test_every_scenario_has_its_script():
+    """scenarios/ holds one script per scenario (the README's layout says so), each running the
+    scenario its name says."""
+    import ast
+    from pathlib import Path
+
+    folder = Path(__file__).resolve().parent.parent / "scenarios"
+    from sea_arm import scenarios
+
+    for scenario in scenarios.all_scenarios():
+        script = folder / (scenario.name.replace("-", "_") + ".py")
+        assert script.is_file(), f"no {script.name} for {scenario.name}"
+        names = {n.value for n in ast.walk(ast.parse(script.read_text()))
+                 if isinstance(n, ast.Constant) and n.value == scenario.name}  # fmt: skip
+        assert names == {scenario.name}, script.name

@@ -197,7 +197,7 @@ def analyse(path: Path, out: Path | None, max_torque_nm: float | None) -> dict:
     geometry = SpringGeometry.from_file_dict(data["geometry"])
     geometry.check()
     if out is not None:
-        check_out_folder(out)
+        check_out_folder(out, inputs=[path])
     material = material_from_file(data.get("material", {}))
     torque = max_torque_nm
     if torque is None:
@@ -227,7 +227,7 @@ def convergence(path: Path, out: Path, refinements=(0.5, 1.0, 2.0, 4.0), solid: 
         raise DesignError(f"geometry file {str(path)!r}: not readable TOML ({err})") from None
     geometry = SpringGeometry.from_file_dict(data.get("geometry", {}))
     material = material_from_file(data.get("material", {}))
-    check_out_folder(out)
+    check_out_folder(out, inputs=[path])
     rows = convergence_study(geometry, material, refinements)
     report = {"geometry": geometry.to_file_dict(), "convergence": rows}
     if solid:

@@ -61,7 +61,7 @@ def sine_defaults(joint: str) -> dict:
     """Fit the 45 deg sine under the joint's upper limit, as the bench's sine fits under 210 deg,
     and make it the fastest whose peak inertial torque (A w^2 I, I the output inertia about the
     joint from Pinocchio's mass matrix) stays under tau0 / 3, capped at the bench's 0.8 x no-load
-    speed: the whole arm on the shoulder is 63 times the bench arm's inertia, and a gravity-only
+    speed: the whole arm on the shoulder is 49 times the bench arm's inertia, and a gravity-only
     estimate reads inertial torque as a push."""
     import pinocchio as pin
 
