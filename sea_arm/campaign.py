@@ -88,7 +88,7 @@ CRITERIA = (
     "contact force over the ISO/TS 15066 limit",
     "no return to the gesture",
     "false switches",
-    "NaN",
+    "NaN in the log",
 )
 
 

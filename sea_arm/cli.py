@@ -19,7 +19,7 @@ from pathlib import Path
 
 from . import scenarios
 from .errors import ConfigError, SeaArmError
-from .outputs import check_out_folder
+from .outputs import can_create_in, check_out_folder
 
 DEFAULT_RUNS = Path("runs")
 
@@ -595,6 +595,30 @@ def _print_design(record: dict, out, as_json: bool) -> None:
         print(f"results in {out}/: {', '.join(record['files'])}")
 
 
+def _check_design_options(args) -> None:
+    """`spring design`'s options, one line naming the option (before the sweep)."""
+    for key, value, high in (("--target-ks-nm-per-deg", args.target_ks_nm_per_deg, 100.0),
+                             ("--max-torque-nm", args.max_torque_nm, 200.0),
+                             ("--od-mm", args.od_mm, 500.0), ("--id-mm", args.id_mm, 500.0),
+                             ("--modulus-factor", args.modulus_factor, 10.0)):  # fmt: skip
+        _positive(key, value, high)
+    if args.thickness_mm is not None:
+        _positive("--thickness-mm", args.thickness_mm, 200.0)
+    if args.id_mm >= args.od_mm:
+        raise ConfigError("--id-mm", args.id_mm, f"less than --od-mm ({args.od_mm:g} mm)")
+    low, high = args.spires
+    if not 2 <= low <= high <= 40:
+        raise ConfigError("--spires", f"{low} {high}", "MIN MAX with 2 <= MIN <= MAX <= 40")
+    first, last, step = args.coil_mm
+    if not (all(map(math.isfinite, args.coil_mm)) and 0 < first <= last and step > 0):
+        raise ConfigError("--coil-mm", " ".join(f"{v:g}" for v in args.coil_mm),
+                          "MIN MAX STEP in mm with 0 < MIN <= MAX and STEP > 0")  # fmt: skip
+    count = (high - low + 1) * (int(round((last - first) / step)) + 1)
+    if count > 2000:
+        raise ConfigError("--coil-mm", " ".join(f"{v:g}" for v in args.coil_mm),
+                          f"at most 2000 designs per family ({count} asked)")  # fmt: skip
+
+
 def cmd_spring_design(args) -> int:
     import math
 
@@ -602,6 +626,7 @@ def cmd_spring_design(args) -> int:
     from .design.procedure import design
     from .design.sweep import DesignTarget, SweepConfig
 
+    _check_design_options(args)
     target = DesignTarget(
         stiffness_nm_per_rad=args.target_ks_nm_per_deg * 180.0 / math.pi,
         max_torque_nm=args.max_torque_nm,
@@ -645,6 +670,8 @@ def cmd_spring_analyse(args) -> int:
     from .design.procedure import analyse
 
     out = Path(args.out) if args.out else None
+    if args.max_torque_nm is not None:
+        _positive("--max-torque-nm", args.max_torque_nm, 200.0)
     record = analyse(Path(args.geometry), out, args.max_torque_nm)
     _print_design(record, out, args.json)
     return 0
@@ -686,11 +713,23 @@ def cmd_identify(args) -> int:
         raise ConfigError("--seed", args.seed, "an integer >= 0")
     _positive("--lever-m", args.lever_m, 1.0)
     _positive("--supply-v", args.supply_v, 14.8)
+    if not 1 <= args.p_gain <= 254:
+        raise ConfigError("--p-gain", args.p_gain, "the P Gain register written: 1..254")
+    if not 1 <= args.torque_limit <= 1023:
+        raise ConfigError("--torque-limit", args.torque_limit,
+                          "the Torque Limit register written: 1..1023")  # fmt: skip
+    if not (math.isfinite(args.design_deflection_deg) and 0 < args.design_deflection_deg <= 90):
+        raise ConfigError("--design-deflection-deg", args.design_deflection_deg,
+                          "an angle in (0, 90] deg")  # fmt: skip
+    if not (math.isfinite(args.hard_stop_deg) and args.hard_stop_deg >= args.design_deflection_deg
+            and args.hard_stop_deg <= 180):  # fmt: skip
+        raise ConfigError("--hard-stop-deg", args.hard_stop_deg,
+                          f"an angle from the design deflection ({args.design_deflection_deg:g} "
+                          "deg) to 180 deg")  # fmt: skip
     facts = BenchFacts(joint=args.joint or "bench", servo_model=args.servo_model,
                        supply_v=args.supply_v, p_gain=args.p_gain, torque_limit=args.torque_limit,
                        design_deflection_rad=math.radians(args.design_deflection_deg),
-                       hard_stop_rad=math.radians(max(args.design_deflection_deg,
-                                                      args.hard_stop_deg)))  # fmt: skip
+                       hard_stop_rad=math.radians(args.hard_stop_deg))  # fmt: skip
     recording = read_recording(args.log, args.joint, facts, args.lever_m)
     out = Path(args.out) if args.out else DEFAULT_RUNS / f"identify-{Path(args.log).stem}"
     check_out_folder(out, inputs=[args.log])
@@ -810,6 +849,16 @@ def cmd_hw_emulate(args) -> int:
             raise ConfigError("--fault", item, "NAME=VALUE@SECONDS") from None
         if name not in ("temperature_c", "voltage_v"):
             raise ConfigError("--fault", item, "temperature_c=... or voltage_v=...")
+        if not (all(map(math.isfinite, faults[name])) and faults[name][1] >= 0):
+            raise ConfigError("--fault", item, "a finite VALUE at SECONDS >= 0 after the start")
+    if not args.no_bus_encoder and args.encoder_id == args.servo_id:
+        raise ConfigError("--encoder-id", args.encoder_id,
+                          f"an ID other than the servo's ({args.servo_id})")  # fmt: skip
+    if args.status is not None:
+        status = Path(args.status)
+        if status.is_dir() or not status.parent.is_dir() or not can_create_in(status.parent):
+            raise ConfigError("--status", args.status,
+                              "a file path in an existing, writable folder")  # fmt: skip
     try:
         encoder_id = None if args.no_bus_encoder else args.encoder_id
         emulator = Emulator(config, args.protocol, args.servo_id, encoder_id, args.serial_encoder,

@@ -440,9 +440,9 @@ class Config:
         ratio = self.physics.rate_hz / self.controller.rate_hz
         _check(
             ratio >= 1 and abs(ratio - round(ratio)) < 1e-9,
-            "controller.rate_hz",
-            self.controller.rate_hz,
-            f"the physics rate ({self.physics.rate_hz:g} Hz) divided by a whole number",
+            "physics.rate_hz",
+            self.physics.rate_hz,
+            f"a whole multiple of controller.rate_hz ({self.controller.rate_hz:g} Hz)",
         )
         per_log = self.physics.rate_hz / self.log.rate_hz
         per_control = self.log.rate_hz / self.controller.rate_hz

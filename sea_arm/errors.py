@@ -7,12 +7,18 @@ class SeaArmError(Exception):
     """Base class of every error sea-arm raises on purpose."""
 
 
+SHOWN_CHARS = 200  # of a bad value in a ConfigError's line
+
+
 class ConfigError(SeaArmError):
     """A configuration value is wrong: names the key, the value and what is expected."""
 
     def __init__(self, key: str, value: object, expected: str):
         self.key, self.value, self.expected = key, value, expected
-        super().__init__(f"{key}={value!r}: {expected}")
+        shown = repr(value)
+        if len(shown) > SHOWN_CHARS:  # a million-element list is named, not printed
+            shown = f"{shown[: SHOWN_CHARS - 20]}... ({len(shown)} characters)"
+        super().__init__(f"{key}={shown}: {expected}")
 
     def prefixed(self, prefix: str) -> ConfigError:
         """The same error with ``prefix.`` in front of its key."""

@@ -304,6 +304,23 @@ def check_urdf_tree(robot: ET.Element, file: str) -> None:
             if name in seen:
                 raise ModelError(f"{file}: two {tag}s are named '{name}' (each name once)")
             seen.add(name)
+    links = {link.get("name") for link in robot.findall("link")}
+    parent_of: dict[str, str] = {}
+    for joint in robot.findall("joint"):
+        ends = [(joint.find(end).get("link") if joint.find(end) is not None else None)
+                for end in ("parent", "child")]  # fmt: skip
+        for end, link in zip(("parent", "child"), ends, strict=True):
+            if link not in links:
+                raise ModelError(f"{file}: joint '{joint.get('name')}' has {end} link {link!r}, "
+                                 "which is not a link of the file")  # fmt: skip
+        if ends[1] in parent_of:
+            raise ModelError(f"{file}: link '{ends[1]}' is the child of two joints (a URDF is a "
+                             "tree)")  # fmt: skip
+        parent_of[ends[1]] = ends[0]
+    roots = sorted(links - set(parent_of))
+    if len(roots) != 1:
+        raise ModelError(f"{file}: {len(roots)} root links ({', '.join(roots) or 'a loop'}): a "
+                         "URDF is a tree with one root")  # fmt: skip
     for joint in robot.findall("joint"):
         name, kind = joint.get("name"), joint.get("type")
         if kind in ("fixed", "floating"):

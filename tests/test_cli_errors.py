@@ -73,6 +73,26 @@ CASES = {
                               "lower"),
     "check a folder": (["check", "mine"], "URDF"),
     "check seed below zero": (["check", ARM, "--seed", "-1"], "--seed"),
+    "seaify a dangling joint": (["seaify", "ghost.urdf", "--joint", "j1", "--out", "x.urdf"],
+                                "ghost"),
+    "identify with a negative P gain": (["identify", "x.csv", "--p-gain", "-5"], "--p-gain"),
+    "identify a stop inside the design": (["identify", "x.csv", "--hard-stop-deg", "5"],
+                                          "--hard-stop-deg"),
+    "a sweep of a million spires": (["spring", "design", "--target-ks-nm-per-deg", "0.064",
+                                     "--max-torque-nm", "0.64", "--spires", "0", "1000000",
+                                     "--out", "sd"], "--spires"),
+    "a coil step of zero": (["spring", "design", "--target-ks-nm-per-deg", "0.064",
+                             "--max-torque-nm", "0.64", "--coil-mm", "2", "4", "0", "--out",
+                             "sd"], "--coil-mm"),
+    "a hole wider than the spring": (["spring", "design", "--target-ks-nm-per-deg", "0.064",
+                                      "--max-torque-nm", "0.64", "--od-mm", "10", "--id-mm",
+                                      "20", "--out", "sd"], "--id-mm"),
+    "a geometry with one key": (["spring", "analyse", "part.toml"], "missing"),
+    "one bus ID for two devices": (["hw", "emulate", "--servo-id", "1", "--encoder-id", "1"],
+                                   "--encoder-id"),
+    "emulator status in /proc": (["hw", "emulate", "--status", "/proc/x.json"], "--status"),
+    "physics off the controller's period": (["run", "bench-fixed", "--set",
+                                             "physics.rate_hz=1001"], "physics.rate_hz"),
 }  # fmt: skip
 LINK = (
     '<link name="{}"><inertial><mass value="0.05"/><inertia ixx="1e-4" iyy="1e-4" '
@@ -93,6 +113,11 @@ def test_bad_input_is_one_line_and_leaves_nothing(argv, key, tmp_path):
     (tmp_path / "mine" / "curve.csv").write_text("deflection_deg,torque_nm\n0,0\n5,0.33\n10,0.66\n")
     (tmp_path / "zero.urdf").write_text(BAD_URDF.format(axis="0 0 0", lower=-1.5))
     (tmp_path / "lim.urdf").write_text(BAD_URDF.format(axis="0 0 1", lower=2.0))
+    ghost = BAD_URDF.format(axis="0 0 1", lower=-1.5).replace(
+        'child link="l1"', 'child link="ghost"'
+    )
+    (tmp_path / "ghost.urdf").write_text(ghost)
+    (tmp_path / "part.toml").write_text('[geometry]\nfamily = "spiral"\n')
     before = sorted(p.name for p in tmp_path.iterdir())
     done = subprocess.run([sys.executable, "-m", "sea_arm.cli", *argv], cwd=tmp_path,
                           capture_output=True, text=True, timeout=120)  # fmt: skip
@@ -142,3 +167,12 @@ def test_version_and_no_banner():
     listed = subprocess.run([sys.executable, "-m", "sea_arm.cli", "list"], capture_output=True,
                             text=True, timeout=60)  # fmt: skip
     assert "pybullet build time" not in listed.stdout + listed.stderr
+
+
+def test_a_huge_bad_value_is_named_not_printed(tmp_path):
+    value = "[" + ", ".join(["1e6"] * 20000) + "]"
+    done = subprocess.run([sys.executable, "-m", "sea_arm.cli", "run", "bench-fixed", "--set",
+                           f"scenario.push_force_n={value}"], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=120)  # fmt: skip
+    assert done.returncode == 2 and "scenario.push_force_n" in done.stderr
+    assert len(done.stderr) < 600 and "characters)" in done.stderr, done.stderr[:300]

@@ -247,7 +247,11 @@ class SpringGeometry:
                     raise DesignError(f"{where}.spires={value!r}: an integer")
             elif not isinstance(value, (int, float)) or isinstance(value, bool):
                 raise DesignError(f"{where}.{key}={value!r}: a number")
-        merged = {**keys, **data}
+        missing = [key for key in keys if key not in data]
+        if missing:
+            raise DesignError(f"{where}: missing {', '.join(missing)} (every key of the table, "
+                              "as a spring.toml's [geometry] has them)")  # fmt: skip
+        merged = data
         return cls(
             family=merged["family"],
             outer_diameter_m=merged["outer_diameter_mm"] / 1e3,

@@ -225,7 +225,10 @@ def convergence(path: Path, out: Path, refinements=(0.5, 1.0, 2.0, 4.0), solid: 
         data = tomllib.loads(Path(path).read_text())
     except (OSError, tomllib.TOMLDecodeError) as err:
         raise DesignError(f"geometry file {str(path)!r}: not readable TOML ({err})") from None
-    geometry = SpringGeometry.from_file_dict(data.get("geometry", {}))
+    if not isinstance(data.get("geometry"), dict):
+        raise DesignError(f"geometry file {str(path)!r}: expected a [geometry] table")
+    geometry = SpringGeometry.from_file_dict(data["geometry"])
+    geometry.check()
     material = material_from_file(data.get("material", {}))
     check_out_folder(out, inputs=[path])
     rows = convergence_study(geometry, material, refinements)
