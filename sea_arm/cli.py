@@ -156,7 +156,7 @@ def run_one(name: str, out: Path, config_file, sets, seed, quiet: bool, replay=T
             f"in {metrics['wall_time_s']:.1f} s"
         )
         print("\n".join(_summary(metrics, out)))
-        files = sorted(p.name for p in out.iterdir())
+        files = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
         print(f"results in {out}/: {', '.join(files)}")
         if (out / "report.html").exists():
             print(f"open {out / 'report.html'} (verdict, tables, figures, replay)")

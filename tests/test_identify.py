@@ -74,7 +74,7 @@ def test_identified_toml_is_a_config_file(recordings, tmp_path, capsys):
     out = tmp_path / "identified"
     assert main(["identify", str(folder), "--out", str(out), "--json", "--replicates", "50"]) == 0
     summary = json.loads(capsys.readouterr().out)
-    assert sorted(p.name for p in out.iterdir()) == [
+    assert sorted(p.name for p in out.iterdir() if p.name != ".sea-arm") == [
         "identification.json", "identification.png", "identified.toml"]  # fmt: skip
     assert (out / "identification.png").stat().st_size > 20_000
     config = build_config("bench-fixed", config_file=out / "identified.toml")

@@ -128,7 +128,7 @@ def write_design_folder(
     file names."""
     with staged_folder(out) as stage:
         _write_design(stage, geometry, material, result, record, rows)
-    return sorted(p.name for p in out.iterdir())
+    return sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
 
 
 def _write_design(out, geometry, material, result, record, rows) -> None:
