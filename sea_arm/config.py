@@ -654,7 +654,8 @@ def read_sea_toml(
     data = load_toml(path, key)
     unknown = set(data) - {"servos", "springs"}
     if unknown:
-        raise ConfigError(f"{key}: {sorted(unknown)[0]}", str(path), "servos and springs tables")
+        raise ConfigError(key, str(path), f"a .sea.toml with [servos.NAME] and [springs.NAME] "
+                          f"tables only (it has [{sorted(unknown)[0]}])")  # fmt: skip
     out: tuple[dict, dict] = ({}, {})
     for tables, section, cls in zip(out, ("servos", "springs"), (ServoConfig, SpringConfig),
                                     strict=True):  # fmt: skip

@@ -73,6 +73,9 @@ CASES = {
                               "lower"),
     "check a folder": (["check", "mine"], "URDF"),
     "check seed below zero": (["check", ARM, "--seed", "-1"], "--seed"),
+    "seaify over someone's file": (["seaify", ARM, "--joint", "elbow", "--out", "mine.urdf"],
+                                   "--out"),
+    "a .sea.toml with a controller": (["check", ARM, "bad_sea.toml"], "controller"),
     "seaify a dangling joint": (["seaify", "ghost.urdf", "--joint", "j1", "--out", "x.urdf"],
                                 "ghost"),
     "identify with a negative P gain": (["identify", "x.csv", "--p-gain", "-5"], "--p-gain"),
@@ -118,6 +121,8 @@ def test_bad_input_is_one_line_and_leaves_nothing(argv, key, tmp_path):
     )
     (tmp_path / "ghost.urdf").write_text(ghost)
     (tmp_path / "part.toml").write_text('[geometry]\nfamily = "spiral"\n')
+    (tmp_path / "mine.urdf").write_text("mine")
+    (tmp_path / "bad_sea.toml").write_text('[controller]\nmode = "rigid"\n')
     before = sorted(p.name for p in tmp_path.iterdir())
     done = subprocess.run([sys.executable, "-m", "sea_arm.cli", *argv], cwd=tmp_path,
                           capture_output=True, text=True, timeout=120)  # fmt: skip
@@ -128,6 +133,7 @@ def test_bad_input_is_one_line_and_leaves_nothing(argv, key, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
     assert (tmp_path / "afile").read_text() == "not a folder"
     assert sorted(p.name for p in (tmp_path / "mine").iterdir()) == ["curve.csv", "notes.txt"]
+    assert (tmp_path / "mine.urdf").read_text() == "mine"
 
 
 def _parsers(parser):
