@@ -409,9 +409,6 @@ def _check_outputs(out: Path, inputs: list[Path]) -> None:
         raise ConfigError("--out", str(out), "a path ending in .urdf")
     if not out.parent.is_dir():
         raise ConfigError("--out", str(out), f"a path in an existing folder ({out.parent} is not)")
-    if out.exists() and not out.with_suffix(".sea.toml").exists():
-        raise ConfigError("--out", str(out), "a new path, or a URDF seaify wrote (with its "
-                          ".sea.toml beside it): this file would be replaced")  # fmt: skip
     for target in (out, out.with_suffix(".sea.toml")):
         refuse_link(target, "--out")
         for source in inputs:
@@ -419,6 +416,9 @@ def _check_outputs(out: Path, inputs: list[Path]) -> None:
                 raise ConfigError(
                     "--out", str(out), f"a path that does not overwrite the input {source}"
                 )
+    if out.exists() and not out.with_suffix(".sea.toml").exists():
+        raise ConfigError("--out", str(out), "a new path, or a URDF seaify wrote (with its "
+                          ".sea.toml beside it): this file would be replaced")  # fmt: skip
 
 
 def _split(robot: ET.Element, joint: ET.Element, preset: SeaPreset) -> None:
