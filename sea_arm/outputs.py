@@ -2,7 +2,9 @@
 
 - :func:`staged_folder`: a run writes into a fresh temporary folder beside ``--out``; the old
   results are replaced only when the new ones are complete, so a refused or failed run leaves
-  the folder exactly as it was and nothing of an earlier run lingers.
+  the folder exactly as it was and nothing of an earlier run lingers. Only a folder that is
+  new, empty or sea-arm's (:data:`MARKER`) is replaced; not the current folder or one above it,
+  nor one that holds the run's inputs (:func:`check_out_folder`, before any work).
 - :func:`write_atomic`: a file written to a temporary name and renamed over the old one (a
   reader never sees half a file; a symlink in its place is replaced, its target untouched).
 - :func:`read_inside`: a file read only if it is a regular file inside its folder (a symlink to
