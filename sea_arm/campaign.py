@@ -31,7 +31,7 @@ import numpy as np
 
 from .config import CONTROLLER_MODES, Config, merge
 from .errors import ConfigError, SeaArmError
-from .outputs import check_out_folder, refuse_link, write_atomic
+from .outputs import check_out_folder, first_names, refuse_link, write_atomic
 from .population import RANGES, Person, peak_servo_load, verdict
 from .runner import _jsonable
 
@@ -403,9 +403,8 @@ def run_campaign(
     if out.is_dir() and not (out / "campaign.json").exists():
         others = sorted(set(os.listdir(out)) - CAMPAIGN_FILES)
         if others:
-            shown = ", ".join(others[:3]) + (", ..." if len(others) > 3 else "")
             raise ConfigError("--out", str(out), f"a new or empty folder, or a campaign's (it "
-                              f"holds {shown} and no campaign.json)")  # fmt: skip
+                              f"holds {first_names(others)} and no campaign.json)")  # fmt: skip
     out.mkdir(exist_ok=True)
     manifest = {
         "scenario": scenario,

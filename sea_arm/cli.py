@@ -135,7 +135,7 @@ def _inputs(config_file, config) -> list[str]:
     """The files a run reads: its --config and the springs' designs and curves."""
     from .config import input_files
 
-    return [str(config_file)] * bool(config_file) + input_files(config)
+    return ([str(config_file)] if config_file else []) + input_files(config)
 
 
 def run_one(name: str, out: Path, config_file, sets, seed, quiet: bool, replay=True) -> dict:

@@ -70,10 +70,14 @@ def _check_replaceable(out: Path, key: str, inputs: Iterable[str | Path]) -> Non
     entries = sorted(os.listdir(out))
     ours = (out / MARKER).is_file() or any((out / name).is_file() for name in EARLIER_RESULTS)
     if entries and not ours:
-        shown = ", ".join(entries[:3]) + (", ..." if len(entries) > 3 else "")
         raise ConfigError(key, str(out), f"a new or empty folder, or results sea-arm wrote: it "
-                          f"holds {shown}, which the results would replace (another --out, or "
-                          "empty it first)")  # fmt: skip
+                          f"holds {first_names(entries)}, which the results would replace "
+                          "(another --out, or empty it first)")  # fmt: skip
+
+
+def first_names(names: list[str], count: int = 3) -> str:
+    """The first ``count`` of ``names`` for a one-line error, "..." when there are more."""
+    return ", ".join(names[:count]) + (", ..." if len(names) > count else "")
 
 
 def can_create_in(parent: Path) -> bool:
