@@ -116,8 +116,13 @@ def test_a_killed_run_leaves_the_servo_torque_off(emulator, tmp_path, how):
     time.sleep(0.5)
     run.send_signal(getattr(signal, how))
     run.communicate(timeout=20)
-    state = emulator.wait(lambda s: s["devices"]["1"]["torque_enable"] == 0, OFF_WITHIN_S)
-    assert state["devices"]["1"]["led"] == 0
+    # the guard writes Torque Enable 0, then LED 0: two bus writes, and a status file written
+    # between them shows the first alone; both within OFF_WITHIN_S
+    killed = time.monotonic()
+    emulator.wait(lambda s: s["devices"]["1"]["torque_enable"] == 0, OFF_WITHIN_S)
+    left = OFF_WITHIN_S - (time.monotonic() - killed)
+    state = emulator.wait(lambda s: s["devices"]["1"]["led"] == 0, max(left, 0.05))
+    assert state["devices"]["1"]["torque_enable"] == 0
     if how == "SIGTERM":
         assert run.returncode == 130
         metrics = json.loads((tmp_path / "hw" / "metrics.json").read_text())
