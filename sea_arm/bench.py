@@ -4,10 +4,15 @@ Both loops run on the arm URDF at the configured physics rate (1 kHz by default)
 interleaved repeat by repeat so that machine noise hits both alike; the figures are medians.
 
 - ``raw_step_us``: ``stepSimulation`` alone (springs and servos off, default motors disabled);
+- ``floor_step_us``: ``stepSimulation`` plus the two calls every closed loop makes each step
+  (the actuated joints' states read, their torques written), with no model between them;
 - ``full_step_us``: sensors, springs, servos, estimator and controllers (at their own rate) plus
   ``stepSimulation``: what every scenario pays per physics step;
 - ``env_steps_per_s``: ``sea_arm/Handshake-v0`` steps (one controller period, 10 physics steps,
   each) per second of wall time, zero actions, median of the repeats;
+- the campaign figures are medians of ``campaign_rounds`` interleaved rounds (each round runs
+  every campaign once; each ratio is the median of the rounds' ratios; ``campaign_by_round``
+  holds every round's figures);
 - ``campaign_runs_per_min_1_worker`` / ``_2_workers``: handshake campaign throughput at the
   campaign fidelity named in ``campaign_fidelity`` (``fast``) and ``campaign_settings`` (what it
   sets), a campaign of ``campaign_samples`` people from the start of the workers (their world
@@ -25,7 +30,8 @@ interleaved repeat by repeat so that machine noise hits both alike; the figures 
   snapshot restore, the metrics, and the loop and gesture (``other``);
 - ``overhead_ratio`` = full / raw;
 - ``realtime_factor`` = simulated time / wall time of the full loop (``realtime_factor_fast``:
-  the same loop at the fast fidelity's physics rate);
+  the same loop at the fast fidelity's physics rate; ``realtime_factor_ceiling``: the floor's,
+  what a Python loop on this PyBullet world reaches at best);
 - ``targets``: each of :data:`TARGETS` with its measured value and whether it is met (printed
   first).
 """
@@ -65,6 +71,23 @@ def _time_raw(sim: Simulation, steps: int) -> float:
     return (time.perf_counter() - start) / steps * 1e6
 
 
+def _time_floor(sim: Simulation, steps: int) -> float:
+    """``stepSimulation`` with the two calls any closed loop on it makes each step, and nothing
+    else: the actuated joints' states read, torques written (zero: no model computes them)."""
+    cid, body = sim.client_id, sim.body_id
+    indices = sim.robot.joint_map.indices(sim.robot.torque_joints)
+    zeros = [0.0] * len(indices)
+    step, read, write, mode = (
+        pb.stepSimulation, pb.getJointStates, pb.setJointMotorControlArray, pb.TORQUE_CONTROL
+    )  # fmt: skip
+    start = time.perf_counter()
+    for _ in range(steps):
+        read(body, indices, physicsClientId=cid)
+        write(body, indices, mode, forces=zeros, physicsClientId=cid)
+        step(physicsClientId=cid)
+    return (time.perf_counter() - start) / steps * 1e6
+
+
 def _time_full(sim: Simulation, steps: int) -> float:
     cid = sim.client_id
     robot_step = sim.robot.step
@@ -82,21 +105,25 @@ def run_benchmark(
     repeats: int = 7,
     campaign_samples: int = 96,
     progress: Callable[[str], None] | None = None,
+    campaign_rounds: int = 3,
 ) -> dict:
     say = progress or (lambda text: None)
     config = default_config("arm")
-    raw_runs, full_runs = [], []
+    raw_runs, floor_runs, full_runs = [], [], []
     say("the closed loop against PyBullet's step")
     with Simulation(config) as raw_sim, Simulation(config) as full_sim:
         raw_sim.reset(POSE)
         full_sim.reset(POSE)
         steps = round(seconds * config.physics.rate_hz)
         _time_raw(raw_sim, 200)  # warm-up
+        _time_floor(raw_sim, 200)
         _time_full(full_sim, 200)
         for _ in range(repeats):
             raw_runs.append(_time_raw(raw_sim, steps))
+            floor_runs.append(_time_floor(raw_sim, steps))
             full_runs.append(_time_full(full_sim, steps))
     raw, full = statistics.median(raw_runs), statistics.median(full_runs)
+    floor = statistics.median(floor_runs)
     fast_config = _fast_config()
     with Simulation(fast_config) as fast_sim:
         fast_sim.reset(POSE)
@@ -112,11 +139,13 @@ def run_benchmark(
         "steps_per_repeat": steps,
         "raw_step_us": round(raw, 2),
         "full_step_us": round(full, 2),
+        "floor_step_us": round(floor, 2),
         "overhead_ratio": round(full / raw, 3),
         "realtime_factor": round(1e6 / (full * config.physics.rate_hz), 1),
+        "realtime_factor_ceiling": round(1e6 / (floor * config.physics.rate_hz), 1),
         "realtime_factor_fast": round(1e6 / (fast * fast_config.physics.rate_hz), 1),
         "env_steps_per_s": round(env_rate, 0),
-        **_campaign_rates(campaign_samples, say),
+        **_campaign_rates(campaign_samples, say, campaign_rounds),
         "sample_cost_ms": sample_cost_split(max(4, campaign_samples // 4)),
     }
     return {"targets": judge_targets(figures), **figures}
@@ -169,44 +198,63 @@ def _fast_config():
     return config
 
 
-def _campaign_rates(samples: int, say: Callable[[str], None]) -> dict:
+def _campaign_rates(samples: int, say: Callable[[str], None], rounds: int = 1) -> dict:
     """Handshake campaign runs per minute with 1 and 2 local workers (worlds built included),
-    at both fidelities."""
-    import tempfile
+    at both fidelities, and on a local Dask cluster: ``rounds`` interleaved rounds, each figure
+    the median of its rounds and each ratio the median of its rounds' ratios (this VM's speed
+    drifts within minutes: a ratio is only fair between campaigns run one after the other)."""
+    from .campaign import FIDELITIES
 
-    from .campaign import FIDELITIES, run_campaign
-
+    by_round = []
+    for k in range(rounds):
+        tag = f"round {k + 1} of {rounds}: " if rounds > 1 else ""
+        one = {}
+        for fidelity, prefix in ((CAMPAIGN_FIDELITY, "campaign"), ("exact", "campaign_exact")):
+            for workers in (1, 2):
+                say(f"{tag}a {samples}-person campaign, {fidelity}, {workers} worker(s)")
+                key = f"{prefix}_runs_per_min_{workers}_worker{'s' if workers > 1 else ''}"
+                one[key] = _campaign_rate(samples, fidelity, workers=workers)
+            one[f"{prefix}_scaling_2_workers"] = round(
+                one[f"{prefix}_runs_per_min_2_workers"] / one[f"{prefix}_runs_per_min_1_worker"], 2
+            )
+        dask_rate = _dask_rate(samples, lambda text, tag=tag: say(tag + text))
+        if dask_rate is not None:
+            one["campaign_runs_per_min_2_workers_dask"] = dask_rate
+            one["dask_vs_local"] = round(dask_rate / one["campaign_runs_per_min_2_workers"], 2)
+        by_round.append(one)
     out: dict = {
         "campaign_samples": samples,
+        "campaign_rounds": rounds,
         "campaign_fidelity": CAMPAIGN_FIDELITY,
         "campaign_settings": " ".join(FIDELITIES[CAMPAIGN_FIDELITY]),
     }
-    for fidelity, prefix in ((CAMPAIGN_FIDELITY, "campaign"), ("exact", "campaign_exact")):
-        for workers in (1, 2):
-            say(f"a {samples}-person campaign, {fidelity}, {workers} worker(s)")
-            with tempfile.TemporaryDirectory() as folder:
-                summary = run_campaign(
-                    "handshake", samples, 0, folder, workers=workers, fidelity=fidelity
-                )
-            key = f"{prefix}_runs_per_min_{workers}_worker{'s' if workers > 1 else ''}"
-            out[key] = summary["runs_per_minute"]
-        out[f"{prefix}_scaling_2_workers"] = round(
-            out[f"{prefix}_runs_per_min_2_workers"] / out[f"{prefix}_runs_per_min_1_worker"], 2
-        )
-    out.update(_dask_rate(samples, say, out["campaign_runs_per_min_2_workers"]))
+    for key in by_round[0]:
+        out[key] = round(statistics.median(one[key] for one in by_round), 2)
+    if rounds > 1:
+        out["campaign_by_round"] = by_round
     return out
 
 
-def _dask_rate(samples: int, say: Callable[[str], None], local: float) -> dict:
-    """The fast campaign on a local two-worker Dask cluster (127.0.0.1 only)."""
+def _campaign_rate(samples: int, fidelity: str, **backend) -> float:
+    """Runs per minute of one handshake campaign of ``samples`` people in a scratch folder."""
     import tempfile
 
+    from .campaign import run_campaign
+
+    with tempfile.TemporaryDirectory() as folder:
+        summary = run_campaign("handshake", samples, 0, folder, fidelity=fidelity, **backend)
+    return summary["runs_per_minute"]
+
+
+def _dask_rate(samples: int, say: Callable[[str], None]) -> float | None:
+    """Runs per minute of the fast campaign on a new local two-worker Dask cluster (127.0.0.1
+    only); None without Dask."""
     try:
         import dask
         from dask.distributed import Client, LocalCluster
     except ImportError:
-        return {}
-    from .campaign import DASK_WORKER_SETTINGS, run_campaign
+        return None
+    from .campaign import DASK_WORKER_SETTINGS
 
     say(f"a {samples}-person campaign, {CAMPAIGN_FIDELITY}, on a local 2-worker Dask cluster")
     with (
@@ -218,20 +266,13 @@ def _dask_rate(samples: int, say: Callable[[str], None], local: float) -> dict:
             host="127.0.0.1",
             dashboard_address=None,
         ) as cluster,  # fmt: skip
-        tempfile.TemporaryDirectory() as folder,
     ):
         # the workers' one-time imports, as the pool's forked workers inherit the parent's
         with Client(cluster) as client:
             client.run(importlib.import_module, "sea_arm.campaign")
-        summary = run_campaign(
-            "handshake", samples, 0, folder, backend="dask", scheduler=cluster.scheduler_address,
-            fidelity=CAMPAIGN_FIDELITY,
-        )  # fmt: skip
-    rate = summary["runs_per_minute"]
-    return {
-        "campaign_runs_per_min_2_workers_dask": rate,
-        "dask_vs_local": round(rate / local, 2),
-    }
+        return _campaign_rate(
+            samples, CAMPAIGN_FIDELITY, backend="dask", scheduler=cluster.scheduler_address
+        )
 
 
 def sample_cost_split(samples: int = 12) -> dict[str, float]:

@@ -456,14 +456,19 @@ def cmd_pfl(args) -> int:
             command.run_scaled(plan, result, update)
         finally:
             close()
+    passed, line = command.verdict(result)
+    result["pass"] = passed
+    if result.get("scaled", {}).get("ran"):
+        result["scaled"]["pass"] = command.verdict(result["scaled"])[0]
     command.write(result, out)
     if args.json:
         from .runner import _jsonable
 
         print(json.dumps(_jsonable(result), indent=2))
     else:
+        print(line)
         print(command.format_table(result))
-    return 0
+    return 0 if passed else 1
 
 
 def _add_pfl_parser(sub) -> None:
@@ -523,6 +528,8 @@ def cmd_bench(args) -> int:
         raise ConfigError("--repeats", args.repeats, "an integer in 1..1000")
     if not 2 <= args.campaign_samples <= 10000:
         raise ConfigError("--campaign-samples", args.campaign_samples, "an integer in 2..10000")
+    if not 1 <= args.campaign_rounds <= 20:
+        raise ConfigError("--campaign-rounds", args.campaign_rounds, "an integer in 1..20")
 
     def progress(text: str) -> None:
         print(f"bench: {text}...", file=sys.stderr, flush=True)
@@ -532,6 +539,7 @@ def cmd_bench(args) -> int:
         repeats=args.repeats,
         campaign_samples=args.campaign_samples,
         progress=progress,
+        campaign_rounds=args.campaign_rounds,
     )
     if args.json:
         print(json.dumps(results, indent=2))
@@ -541,6 +549,14 @@ def cmd_bench(args) -> int:
         print("\n".join(format_targets(results["targets"], results)))
         for key, value in results.items():
             if key == "targets":
+                continue
+            if key == "campaign_by_round":
+                for k, one in enumerate(value, 1):
+                    short = (
+                        (name.removeprefix("campaign_").replace("runs_per_min_", ""), v)
+                        for name, v in one.items()
+                    )  # fmt: skip
+                    print(f"{f'  round {k}':36s} " + ", ".join(f"{n} {v}" for n, v in short))
                 continue
             if isinstance(value, dict):
                 value = ", ".join(f"{k} {v}" for k, v in value.items())
@@ -1206,6 +1222,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--repeats", type=int, default=7, help="repeats; medians are quoted")
     bench.add_argument("--campaign-samples", type=int, default=96,
                        help="people per campaign throughput run (default 96)")  # fmt: skip
+    bench.add_argument("--campaign-rounds", type=int, default=3,
+                       help="interleaved rounds of the campaign runs; medians are quoted "
+                            "(default 3)")  # fmt: skip
     bench.set_defaults(func=cmd_bench)
     _add_spring_parser(sub)
     _add_pfl_parser(sub)

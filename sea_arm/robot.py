@@ -225,6 +225,7 @@ class SeaRobot:
         self.driven = [n for n in self.servo_names if n not in self.held_joints]
         skip = locked | self.clamped | set(self.unmanaged)
         torque_joints = [n for n in model.dof_names if n not in skip]
+        self.torque_joints = torque_joints  # the joints given a torque each step, in order
         self._torque_indices = self.joint_map.indices(torque_joints)
         self._forces = [0.0] * len(torque_joints)
         slot = {name: k for k, name in enumerate(torque_joints)}

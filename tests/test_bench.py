@@ -12,8 +12,10 @@ from sea_arm.bench import TARGETS, format_targets, judge_targets
 KEYS = (
     "raw_step_us",
     "full_step_us",
+    "floor_step_us",
     "overhead_ratio",
     "realtime_factor",
+    "realtime_factor_ceiling",
     "realtime_factor_fast",
     "env_steps_per_s",
     "campaign_runs_per_min_1_worker",
@@ -39,6 +41,8 @@ def test_bench_reports_every_figure_with_its_configuration():
             "1",
             "--campaign-samples",
             "4",
+            "--campaign-rounds",
+            "2",
         ],  # fmt: skip
         capture_output=True,
         text=True,
@@ -53,6 +57,15 @@ def test_bench_reports_every_figure_with_its_configuration():
     assert figures["campaign_fidelity"] == "fast"
     assert "physics.rate_hz=500" in figures["campaign_settings"]
     assert figures["campaign_samples"] == 4
+    # two interleaved rounds: each figure is their median (of two: the mean), each ratio the
+    # median of the rounds' ratios
+    rounds = figures["campaign_by_round"]
+    assert figures["campaign_rounds"] == 2 and len(rounds) == 2
+    for key in ("campaign_runs_per_min_2_workers", "campaign_scaling_2_workers"):
+        assert abs(figures[key] - (rounds[0][key] + rounds[1][key]) / 2) < 0.01, key
+    for one in rounds:
+        ratio = one["campaign_runs_per_min_2_workers"] / one["campaign_runs_per_min_1_worker"]
+        assert abs(one["campaign_scaling_2_workers"] - ratio) < 0.006
     split = figures["sample_cost_ms"]
     assert split["physics_step"] > 0 and split["controller"] > 0 and split["other"] >= 0
     assert abs(sum(v for k, v in split.items() if k != "total") - split["total"]) < 1.0

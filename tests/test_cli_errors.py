@@ -27,6 +27,7 @@ CASES = {
     "zero repeats": (["bench", "--seconds", "0", "--repeats", "0"], "--seconds"),
     "zero repeats alone": (["bench", "--repeats", "0"], "--repeats"),
     "one-person bench campaign": (["bench", "--campaign-samples", "1"], "--campaign-samples"),
+    "no bench rounds": (["bench", "--campaign-rounds", "0"], "--campaign-rounds"),
     "viz speed nan": (["run", "bench-fixed", "--viz", "meshcat", "--viz-speed", "nan"],
                       "--viz-speed"),
     "out is a file": (["run", "bench-fixed", "--out", "afile"], "--out"),

@@ -297,6 +297,8 @@ def test_pfl_wave_json_gives_each_region_a_minimum_margin_and_its_instant(wave_r
             assert row["speed_use"] == pytest.approx(row["speed_use_by_limit"]["sea"])
     for name in result["regions_judged"]:
         assert result["regions"][name]["pass"], name
+    assert result["pass"] is True  # the exit status was 0
+    assert json.loads((out / "pfl.json").read_text())["pass"] is True
     assert (out / "pfl.png").stat().st_size > 10_000 and (out / "pfl.json").is_file()
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["pfl"]["by_region"]["hand"] == result["regions"]["hand"]
@@ -317,7 +319,12 @@ def test_sea_mass_never_above_rigid_along_the_wave(wave_run):
 def test_pfl_wave_face_is_never_a_silent_pass(tmp_path):
     out = tmp_path / "face"
     done = _cli("pfl", "wave", "--region", "face", "--out", str(out), cwd=tmp_path)
+    # the face is not among the wave's judged regions: shown failing, and the verdict says why
+    # it does not count (exit 0)
     assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines()[0] == (
+        "pfl wave: nothing judged; shown, not judged for wave: face"
+    )
     row = next(line for line in done.stdout.splitlines() if line.startswith("face"))
     assert float(row.split()[1]) < 0.0
     assert "FAIL: no transient contact allowed" in row
@@ -335,8 +342,9 @@ def test_a_too_fast_wave_fails_and_runs_compliant_at_its_speed_scale(tmp_path):
     fast = ["--set", "scenario.raise_s=0.7", "--set", "scenario.lower_s=0.7"]
     done = _cli("pfl", "wave", "--region", "hand", "--run-scaled", "--json", "--out", str(out),
                 *fast, cwd=tmp_path)  # fmt: skip
-    assert done.returncode == 0, done.stderr
+    assert done.returncode == 1, done.stderr  # the gesture as configured fails
     result = json.loads(done.stdout)
+    assert result["pass"] is False and result["scaled"]["pass"] is True
     hand = result["regions"]["hand"]
     assert hand["min_margin_m_s"] < 0.0 and not hand["pass"]
     assert 0.5 < result["speed_scale"] < 1.0

@@ -206,6 +206,24 @@ def format_table(result: dict) -> str:
     return "\n".join(lines)
 
 
+def verdict(result: dict) -> tuple[bool, str]:
+    """Whether the gesture as configured passes (every judged region shown, and the contact if
+    the run has one) and the line that says so (``sea-arm pfl`` prints it first, exit 1 if not)."""
+    judged = [n for n in result["regions"] if n in result["regions_judged"]]
+    failing = [n for n in judged if not result["regions"][n].get("pass")]
+    contact = result.get("contact")
+    if contact and not contact["pass"]:
+        failing.append(f"the {contact['region']} contact")
+    others = [n for n in result["regions"] if n not in judged]
+    aside = f"; shown, not judged for {result['scenario']}: {', '.join(others)}" if others else ""
+    if failing:
+        return False, f"pfl {result['scenario']}: FAIL ({', '.join(failing)}){aside}"
+    if not judged and not contact:
+        return True, f"pfl {result['scenario']}: nothing judged{aside}"
+    passed = ", ".join(judged + ([f"the {contact['region']} contact"] if contact else []))
+    return True, f"pfl {result['scenario']}: pass ({passed}){aside}"
+
+
 def summary_line(pfl: dict) -> str:
     """One line of a run's ``pfl`` table for ``sea-arm run``'s summary."""
     parts = []
