@@ -209,7 +209,9 @@ def _campaign_rates(samples: int, say: Callable[[str], None], rounds: int = 1) -
     for k in range(rounds):
         tag = f"round {k + 1} of {rounds}: " if rounds > 1 else ""
         one = {}
-        for fidelity, prefix in ((CAMPAIGN_FIDELITY, "campaign"), ("exact", "campaign_exact")):
+        # the exact campaigns first: the fast 2-worker one is then next to both its 1-worker
+        # and its Dask counterparts
+        for fidelity, prefix in (("exact", "campaign_exact"), (CAMPAIGN_FIDELITY, "campaign")):
             for workers in (1, 2):
                 say(f"{tag}a {samples}-person campaign, {fidelity}, {workers} worker(s)")
                 key = f"{prefix}_runs_per_min_{workers}_worker{'s' if workers > 1 else ''}"
@@ -221,7 +223,8 @@ def _campaign_rates(samples: int, say: Callable[[str], None], rounds: int = 1) -
         if dask_rate is not None:
             one["campaign_runs_per_min_2_workers_dask"] = dask_rate
             one["dask_vs_local"] = round(dask_rate / one["campaign_runs_per_min_2_workers"], 2)
-        by_round.append(one)
+        fast_first = sorted(one, key=lambda key: key.startswith("campaign_exact"))  # stable
+        by_round.append({key: one[key] for key in fast_first})
     out: dict = {
         "campaign_samples": samples,
         "campaign_rounds": rounds,

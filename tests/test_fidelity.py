@@ -115,3 +115,29 @@ def test_fast_outside_its_validation_says_so(tmp_path):
         run_campaign("handshake", 1, 0, tmp_path / "a", workers=1, fidelity="fast",
                      sets=["population.tug_magnitude_n=[0, 12]"], vary=["ks_scale"])  # fmt: skip
     run_campaign("handshake", 1, 0, tmp_path / "b", workers=1, fidelity="fast")
+
+
+def test_the_settle_stop_alone_changes_no_peak_but_a_holding_servos_count_flips(both, tmp_path):
+    """The fast fidelity's runs against the same 500 Hz runs taken to the end of the gesture: the
+    stop leaves every verdict, deflection, contact force and recovery as it is; a servo's peak
+    torque can only be higher in the whole run, by at most two encoder counts of its P loop (the
+    counts it flips while holding in the rest, after the person has gone)."""
+    from sea_arm.simulation import Simulation
+
+    _, fast = both
+    summary = run_campaign("handshake", PEOPLE, SEED, tmp_path / "whole", workers=2,
+                           sets=["physics.rate_hz=500"])  # fmt: skip
+    assert summary["rows"] == PEOPLE and summary["errors"] == 0
+    whole = read_rows(tmp_path / "whole" / "rows.jsonl")
+    config = build_config("handshake")
+    with Simulation(config) as sim:
+        count = {n: s.stiffness_nm_per_rad * s.resolution_rad for n, s in sim.robot.servos.items()}
+    for k, w in whole.items():
+        f = fast[k]
+        assert f["failures"] == w["failures"], k
+        for key in ("peak_spring_deflection_deg", "peak_contact_force_n", "recovery_time_s",
+                    "switch_count", "false_switches"):  # fmt: skip
+            assert f["metrics"][key] == w["metrics"][key], (k, key)
+        for joint, torque in w["metrics"]["peak_servo_torque_nm"].items():
+            stopped = f["metrics"]["peak_servo_torque_nm"][joint]
+            assert stopped <= torque <= stopped + 2.0 * count[joint], (k, joint)

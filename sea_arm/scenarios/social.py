@@ -296,8 +296,10 @@ class SettleStop:
     interaction estimate within :data:`SETTLE_TAU_FRACTION` of its threshold and the palm
     within the recovery band of the nominal gesture. With the reference still and nobody
     touching, the arm only rings down on its springs from there (no input feeds it): no later
-    peak, switch or exit from the band. The metrics of the shortened run are then those of the
-    whole run: validated against whole runs in tests/test_fidelity.py."""
+    peak, switch or exit from the band, but for a holding servo's encoder flipping a count (a
+    rigid servo's peak torque can then be one or two counts of its P loop higher in a whole
+    run). The metrics of the shortened run are otherwise those of the whole run: validated
+    against whole runs in tests/test_fidelity.py."""
 
     def __init__(self, sim: Simulation, trajectory, hold_s: float):
         last = trajectory.segments[-1]
