@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from array import array
 from typing import NamedTuple
 
 import numpy as np
@@ -30,6 +29,7 @@ from .controller import HybridCommand, HybridInputs, HybridParams, HybridState, 
 from .errors import ConfigError, ModelError, SeaArmError
 from .estimator import InteractionEstimator
 from .model import PyBulletJointMap, RobotModel
+from .peaks import StepPeaks
 from .presets import DYNAMIXEL
 from .sensors import SERVO_RESOLUTION_RAD, AngleSensor, quantise
 from .servo import DynamixelServo
@@ -38,13 +38,11 @@ from .spring import SpringModel, TabulatedSpringModel
 SPRING_LIMIT_OPEN_RAD = math.pi / 2  # the springs' PyBullet limits, far past any hard stop
 # the deflection guard lets go this fraction of the design deflection below where it engaged
 GUARD_HYSTERESIS = 0.15
-SATURATION_FRACTION = 0.999  # a servo torque this close to its Torque Limit cap is saturated
 LOCK_FORCE_NM = 1.0e3  # maximum torque of the constraint that locks a spring in rigid mode [N m]
 EQUILIBRIUM_ITERATIONS = 30  # fixed-point iterations for the springs' gravity deflection, cold
 # Per controller period, warm-started from the last period: each iteration shrinks the error by
 # about max |dg/dtheta_s| / Ks (< 0.15 on the arm), and the reference moves little in 10 ms.
 FEEDFORWARD_ITERATIONS = 1
-PEAK_FOLD_STEPS = 1024  # steps logged between two reductions of the per-step peaks
 # load-aware recovery (attach): the offset's acceleration I a stays under this share of tau0, so
 # that with the spring mode's overshoot (up to 2 I a) the return from a yield reads under tau0/2
 RECOVERY_INERTIAL_SHARE = 0.25
@@ -238,13 +236,13 @@ class SeaRobot:
             torque_fns[k] = actuator.torque
         self._torque_fns = torque_fns  # (position, velocity) -> torque, in _torque_indices order
         # per-step peak tracking (safety peaks never come from a sampled log)
-        self._spring_names = [s.name for s in model.seas if s.spring in slot]
         self._spring_ks = [k for k, _ in self._spring_slots]
-        self._fold_at = PEAK_FOLD_STEPS * len(torque_joints)
-        self._servo_caps = [
-            (k, SATURATION_FRACTION * servo.max_torque_nm) for k, servo in self._servo_slots
-        ]
-        self.reset_peaks()
+        self.peaks = StepPeaks(
+            len(torque_joints),
+            [(s.name, slot[s.spring]) for s in model.seas if s.spring in slot],
+            [(n, slot[model.servo_joints[n]], self.servos[n].max_torque_nm) for n in self.driven],
+            self.dt_physics,
+        )
         self._all_indices = self.joint_map.indices(model.dof_names)
         self._states_shared = self._all_indices == self._torque_indices
         self._fresh_states = None
@@ -342,69 +340,12 @@ class SeaRobot:
 
     def reset_peaks(self) -> None:
         """Start the per-step peak tracking afresh (done by :meth:`reset`)."""
-        n = len(self._forces)
-        self._force_max, self._force_min = np.zeros(n), np.zeros(n)
-        self._spring_max = np.zeros(len(self._spring_slots))
-        self._spring_min = np.zeros(len(self._spring_slots))
-        self._saturated_steps = [0] * len(self._servo_caps)  # the run at the cap so far
-        self._saturated_longest = [0] * len(self._servo_caps)
-        # every step's torques and joint states since the last fold (appending is all a step
-        # pays; _fold_peaks reduces them in numpy, every PEAK_FOLD_STEPS and when asked)
-        self._force_log = array("d")  # every step's torques, one after the other
-        self._deflection_log = array("d")  # and spring deflections
-
-    def _fold_peaks(self) -> None:
-        """Fold the logged steps into the running peaks and saturation runs."""
-        if not self._force_log:
-            return
-        # fmax/fmin: a NaN step (a diverged world, flagged by any_nan) leaves the peaks as they were
-        forces = np.frombuffer(self._force_log).reshape(-1, len(self._forces))
-        np.fmax(self._force_max, np.fmax.reduce(forces, axis=0), out=self._force_max)
-        np.fmin(self._force_min, np.fmin.reduce(forces, axis=0), out=self._force_min)
-        if self._spring_slots:
-            deflections = np.frombuffer(self._deflection_log).reshape(-1, len(self._spring_slots))
-            np.fmax(self._spring_max, np.fmax.reduce(deflections, axis=0), out=self._spring_max)
-            np.fmin(self._spring_min, np.fmin.reduce(deflections, axis=0), out=self._spring_min)
-        for i, (k, cap) in enumerate(self._servo_caps):
-            capped = np.abs(forces[:, k]) >= cap  # at the Torque Limit cap, either way
-            run, longest = self._saturated_steps[i], self._saturated_longest[i]
-            if capped.all():
-                run += len(capped)
-                longest = max(longest, run)
-            elif capped.any():
-                # runs of True: starts and ends of the padded series
-                edges = np.flatnonzero(np.diff(np.concatenate(([0], capped.view(np.int8), [0]))))
-                lengths = edges[1::2] - edges[::2]
-                first = lengths[0] + run if capped[0] else run
-                longest = max(longest, first, int(lengths.max()))
-                run = int(lengths[-1]) if capped[-1] else 0
-            else:
-                run = 0
-            self._saturated_steps[i], self._saturated_longest[i] = run, longest
-        self._force_log, self._deflection_log = array("d"), array("d")
+        self.peaks.reset()
 
     def step_peaks(self) -> dict[str, dict[str, float]]:
-        """Peaks over every physics step since the last reset, by joint: the spring torque on
-        the output including damping and the hard stop [N m], the spring deflection [deg], the
-        servo output torque [N m] and the longest time at the Torque Limit cap [s]."""
-        self._fold_peaks()
-        out: dict[str, dict[str, float]] = {
-            "peak_spring_torque_nm": {},
-            "peak_spring_deflection_deg": {},
-            "peak_servo_torque_nm": {},
-            "longest_saturation_s": {},
-        }
-        for i, (k, _) in enumerate(self._spring_slots):
-            name = self._spring_names[i]
-            out["peak_spring_torque_nm"][name] = float(max(self._force_max[k], -self._force_min[k]))
-            out["peak_spring_deflection_deg"][name] = math.degrees(
-                max(self._spring_max[i], -self._spring_min[i])
-            )
-        for i, (k, _) in enumerate(self._servo_caps):
-            name = self.driven[i]
-            out["peak_servo_torque_nm"][name] = float(max(self._force_max[k], -self._force_min[k]))
-            out["longest_saturation_s"][name] = self._saturated_longest[i] * self.dt_physics
-        return out
+        """Peaks over every physics step since the last reset, by joint
+        (:meth:`sea_arm.peaks.StepPeaks.summary`)."""
+        return self.peaks.summary()
 
     def _build_controllers(self) -> None:
         cfg = self.config.controller
@@ -752,10 +693,11 @@ class SeaRobot:
         self._forces = forces = [
             torque(st[0], st[1]) for torque, st in zip(self._torque_fns, states, strict=False)
         ]
-        self._force_log.extend(forces)  # the peaks (step_peaks) are reduced from these
-        self._deflection_log.extend([states[k][0] for k in self._spring_ks])
-        if len(self._force_log) >= self._fold_at:
-            self._fold_peaks()
+        peaks = self.peaks  # every step's torques and deflections: the safety peaks
+        peaks.forces.extend(forces)
+        peaks.deflections.extend([states[k][0] for k in self._spring_ks])
+        if len(peaks.forces) >= peaks.fold_at:
+            peaks.fold()
         pb.setJointMotorControlArray(
             self.body_id,
             self._torque_indices,

@@ -344,7 +344,7 @@ class Simulation:
         """This instant's state, to :meth:`restore` any number of times: a campaign runs the
         part of a gesture every sample shares once (at the same physics step count, so that a
         restored world continues exactly as an unbroken run)."""
-        self.robot._fold_peaks()  # a short state to copy
+        self.robot.peaks.fold()  # a short state to copy
         state = {"robot": self.robot.__dict__, "loads": self.loads, "time_s": self.time_s,
                  "references": self._references, "recorder": recorder}  # fmt: skip
         shared = self._shared()

@@ -83,7 +83,8 @@ def test_folded_saturation_runs_match_a_step_by_step_count():
 
     with Simulation(build_config("bench-fixed")) as sim:
         robot = sim.robot
-        (k, cap), slots = robot._servo_caps[0], len(robot._forces)
+        tracker = robot.peaks
+        (_, k, cap), slots = tracker.servos[0], tracker.torque_count
         rng = np.random.default_rng(3)
         for trial in range(20):
             robot.reset_peaks()
@@ -95,10 +96,10 @@ def test_folded_saturation_runs_match_a_step_by_step_count():
             for step, force in enumerate(forces):
                 row = [0.0] * slots
                 row[k] = float(force)
-                robot._force_log.extend(row)
-                robot._deflection_log.extend([0.0] * len(robot._spring_slots))
+                tracker.forces.extend(row)
+                tracker.deflections.extend([0.0] * len(tracker.springs))
                 if step in cuts:
-                    robot._fold_peaks()
+                    tracker.fold()
                 run = run + 1 if abs(force) >= cap else 0
                 longest = max(longest, run)
             peaks = robot.step_peaks()
@@ -114,10 +115,10 @@ def test_a_nan_step_leaves_the_peaks_as_they_were():
 
     with Simulation(build_config("bench-fixed")) as sim:
         robot = sim.robot
-        slots, springs = len(robot._forces), len(robot._spring_slots)
+        slots, springs = robot.peaks.torque_count, len(robot.peaks.springs)
         robot.reset_peaks()
-        robot._force_log.extend([0.5] * slots + [math.nan] * slots)
-        robot._deflection_log.extend([0.01] * springs + [math.nan] * springs)
+        robot.peaks.forces.extend([0.5] * slots + [math.nan] * slots)
+        robot.peaks.deflections.extend([0.01] * springs + [math.nan] * springs)
         peaks = robot.step_peaks()
         values = [v for table in peaks.values() for v in table.values()]
         assert all(np.isfinite(values)), peaks

@@ -20,8 +20,8 @@ from ..config import Config, merge
 from ..disturbance import Push, TipPush
 from ..errors import SeaArmError
 from ..human import HandCoupling, pull_profile, shake_motion
+from ..peaks import SATURATION_FRACTION
 from ..population import RANGES, Person
-from ..robot import SATURATION_FRACTION
 from ..runner import build_config
 from ..safety import ISO_QUASI_STATIC_N
 from ..scenarios.social import FOREARM_GRIP_M, handshake_trajectory, wave_trajectory
