@@ -28,6 +28,7 @@ from .config import Config
 from .controller import HybridCommand, HybridInputs, HybridParams, HybridState, hybrid_step
 from .errors import ConfigError, ModelError, SeaArmError
 from .estimator import InteractionEstimator
+from .feedforward import EQUILIBRIUM_ITERATIONS, FEEDFORWARD_ITERATIONS, GravityFeedforward
 from .model import PyBulletJointMap, RobotModel
 from .peaks import StepPeaks
 from .presets import DYNAMIXEL
@@ -39,10 +40,6 @@ SPRING_LIMIT_OPEN_RAD = math.pi / 2  # the springs' PyBullet limits, far past an
 # the deflection guard lets go this fraction of the design deflection below where it engaged
 GUARD_HYSTERESIS = 0.15
 LOCK_FORCE_NM = 1.0e3  # maximum torque of the constraint that locks a spring in rigid mode [N m]
-EQUILIBRIUM_ITERATIONS = 30  # fixed-point iterations for the springs' gravity deflection, cold
-# Per controller period, warm-started from the last period: each iteration shrinks the error by
-# about max |dg/dtheta_s| / Ks (< 0.15 on the arm), and the reference moves little in 10 ms.
-FEEDFORWARD_ITERATIONS = 1
 # load-aware recovery (attach): the offset's acceleration I a stays under this share of tau0, so
 # that with the spring mode's overshoot (up to 2 I a) the return from a yield reads under tau0/2
 RECOVERY_INERTIAL_SHARE = 0.25
@@ -265,24 +262,14 @@ class SeaRobot:
             (s.name, model.v_index[s.motor], model.v_index[s.spring]) for s in model.seas
         ]
         self._rigid_v = [(n, model.v_index[n]) for n in model.rigid if n in self.servos]
-        # feedforward tables, in servo_names order
-        slot_of = {n: k for k, n in enumerate(self.servo_names)}
-        self._ff_q = [0.0] * model.model.nq
-        self._ff_servo = [
-            (model.v_index[model.servo_joints[n]], self.servos[n].stiffness_nm_per_rad)
-            for n in self.servo_names
-        ]
-        self._ff_rigid = [(slot_of[n], model.v_index[n]) for n in model.rigid if n in self.servos]
-        self._ff_seas = [  # a locked spring does not deflect (None)
-            (
-                slot_of[s.name],
-                model.v_index[s.motor],
-                model.v_index[s.spring],
-                None if s.name in self.locked_seas else self.springs[s.name].deflection_for_torque,
-            )
-            for s in model.seas
-        ]
-        self._ff_deflection = [0.0] * len(model.seas)
+        inverses = {  # a locked spring does not deflect (None)
+            name: None if name in self.locked_seas else spring.deflection_for_torque
+            for name, spring in self.springs.items()
+        }
+        stiffness = {n: servo.stiffness_nm_per_rad for n, servo in self.servos.items()}
+        self.gravity_feedforward = GravityFeedforward(
+            model, self.servo_names, stiffness, inverses, self._unmanaged_v
+        )
 
     def _reader(self, kind: str, servo: DynamixelServo | None):
         """The function reading one dof's angle [rad] (its sensor's ``read``)."""
@@ -503,13 +490,10 @@ class SeaRobot:
         return out
 
     def equilibrium(self, arm_angles: dict[str, float]) -> dict[str, float]:
-        """URDF joint angles [rad] at which the springs hold gravity with the arm at ``arm_angles``.
-
-        Solves :math:`\\tau_e(\\theta_s) = -g_s(q)` with the spring's full static law
-        :math:`\\tau_e` (elastic law and hard stop, :meth:`SpringModel.deflection_for_torque`) by
-        fixed-point iteration from zero deflection (rigid mode: no deflection).
-        """
-        self._ff_deflection = [0.0] * len(self.model.seas)
+        """URDF joint angles [rad] at which the springs hold gravity with the arm at ``arm_angles``
+        (solved cold: :class:`~sea_arm.feedforward.GravityFeedforward`; rigid mode: no
+        deflection)."""
+        self.gravity_feedforward.cold_start()
         return self.feedforward(arm_angles, EQUILIBRIUM_ITERATIONS)[1]
 
     def feedforward(
@@ -518,33 +502,9 @@ class SeaRobot:
         """Goal minus arm angle that holds ``arm_angles`` against gravity, per servo [rad], and the
         static equilibrium joint angles. Includes the spring's and the servo's gravity sag."""
         refs = [arm_angles.get(name, 0.0) for name in self.servo_names]
-        ff = self._feedforward(refs, iterations)
-        positions = dict(zip(self.model.dof_names, self._ff_q, strict=True))
+        ff = self.gravity_feedforward.goals(refs, iterations, self._last_values)
+        positions = dict(zip(self.model.dof_names, self.gravity_feedforward.q, strict=True))
         return dict(zip(self.servo_names, ff, strict=True)), positions
-
-    def _feedforward(self, refs: list[float], iterations: int) -> list[float]:
-        """List form of :meth:`feedforward` (``refs`` in ``servo_names`` order), warm-started
-        from the previous solution; one gravity evaluation per iteration."""
-        q = self._ff_q
-        deflection = self._ff_deflection
-        for v in self._unmanaged_v:  # the user's joints: where they are
-            q[v] = self._last_values[v]
-        for _ in range(max(1, iterations)):
-            for slot, v in self._ff_rigid:
-                q[v] = refs[slot]
-            for i, (slot, motor_v, spring_v, _) in enumerate(self._ff_seas):
-                q[motor_v] = refs[slot] - deflection[i]
-                q[spring_v] = deflection[i]
-            gravity = self.model.gravity(np.array(q)).tolist()
-            for i, (_, _, spring_v, inverse) in enumerate(self._ff_seas):
-                # the full static law, hard stop included; a locked spring does not deflect
-                deflection[i] = inverse(-gravity[spring_v]) if inverse else 0.0
-        for i, (slot, motor_v, spring_v, _) in enumerate(self._ff_seas):
-            q[motor_v] = refs[slot] - deflection[i]
-            q[spring_v] = deflection[i]
-        return [
-            q[v] - refs[k] + gravity[v] / k_servo for k, (v, k_servo) in enumerate(self._ff_servo)
-        ]
 
     def reset(self, arm_angles: dict[str, float]) -> None:
         """Put the arm at rest at ``arm_angles`` {servo name: rad}, springs at their gravity
@@ -552,7 +512,7 @@ class SeaRobot:
         self._check_angles("arm_angles", arm_angles, limits=True)
         if self.unmanaged:
             self.measure()  # the user's joints enter the gravity model where they are now
-        self._ff_deflection = [0.0] * len(self.model.seas)  # cold start: resets are repeatable
+        self.gravity_feedforward.cold_start()  # resets are repeatable
         ff, positions = self.feedforward(arm_angles)
         gravity = self.model.gravity(self.model.q_from_dict(positions))
         self._refuse_past_stop(arm_angles, positions, gravity)
@@ -660,7 +620,7 @@ class SeaRobot:
             # at the modified reference the controller holds (offsets of the last period)
             states = self.controller_states
             held = [r + states[n].offset_rad for r, n in zip(refs, self.servo_names, strict=True)]
-            ff = self._feedforward(held, FEEDFORWARD_ITERATIONS)
+            ff = self.gravity_feedforward.goals(held, FEEDFORWARD_ITERATIONS, self._last_values)
         else:
             ff = [0.0] * len(refs)
         lead_on = cfg.velocity_feedforward

@@ -32,8 +32,8 @@ import numpy as np
 from ..config import Config, dump_toml
 from ..controller import HybridInputs, HybridState, hybrid_step
 from ..errors import ConfigError
+from ..feedforward import FEEDFORWARD_ITERATIONS
 from ..outputs import staged_folder
-from ..robot import FEEDFORWARD_ITERATIONS
 from ..trajectory import minimum_jerk
 from .bus import BusError
 from .guard import TorqueGuard
