@@ -1,7 +1,8 @@
 """``sea-arm bench``: the cost of the closed loop against PyBullet's own step, side by side.
 
-Both loops run on the arm URDF at the configured physics rate (1 kHz by default), in one process,
-interleaved repeat by repeat so that machine noise hits both alike; the figures are medians.
+The three loops (raw, floor and full; the first two on one world) run on the arm URDF at the
+configured physics rate (1 kHz by default), in one process, interleaved repeat by repeat so that
+machine noise hits them alike; the figures are medians.
 
 - ``raw_step_us``: ``stepSimulation`` alone (springs and servos off, default motors disabled);
 - ``floor_step_us``: ``stepSimulation`` plus the two calls every closed loop makes each step
@@ -233,8 +234,7 @@ def _campaign_rates(samples: int, say: Callable[[str], None], rounds: int = 1) -
     }
     for key in by_round[0]:
         out[key] = round(statistics.median(one[key] for one in by_round), 2)
-    if rounds > 1:
-        out["campaign_by_round"] = by_round
+    out["campaign_by_round"] = by_round
     return out
 
 

@@ -46,10 +46,11 @@ SCENARIOS = ("handshake",)  # campaigns draw people for these scenarios
 #   stays stable there because every servo joint carries its reflected rotor inertia), and the
 #   run ends once the arm has settled in the rest for 0.3 s (SettleStop: longer than half a
 #   period of the arm's ~2 Hz ringing on its springs, so a later extreme of either sign is
-#   smaller than one already seen). Validated against exact over 200 seeded people of the default
-#   population, tugs included (tests/test_fidelity.py): identical verdicts; each servo's peak
-#   torque within 3 % of its cap, each spring's peak deflection within 3 %, the peak contact
-#   force within 3 % or 0.2 N. (400 Hz misses these: deflections 3.4 % off, contact force 8.8 %;
+#   smaller than one already seen, but for a holding servo's encoder flipping a count: a rigid
+#   servo's peak torque can be a count or two of its P loop lower). Validated against exact
+#   over 200 seeded people of the default population, tugs included (tests/test_fidelity.py):
+#   identical verdicts; each servo's peak torque within 3 % of its cap, each spring's peak
+#   deflection within 3 %, the peak contact force within 3 % or 0.2 N. (400 Hz misses these: deflections 3.4 % off, contact force 8.8 %;
 #   300 Hz more.) Outside the default population and arm a fast campaign warns.
 FIDELITIES: dict[str, tuple[str, ...]] = {
     "exact": (),

@@ -319,11 +319,11 @@ def test_sea_mass_never_above_rigid_along_the_wave(wave_run):
 def test_pfl_wave_face_is_never_a_silent_pass(tmp_path):
     out = tmp_path / "face"
     done = _cli("pfl", "wave", "--region", "face", "--out", str(out), cwd=tmp_path)
-    # the face is not among the wave's judged regions: shown failing, and the verdict says why
-    # it does not count (exit 0)
+    # the face is not among the wave's judged regions: shown failing, and the verdict (every
+    # declared region, whatever --region shows) says why it does not count (exit 0)
     assert done.returncode == 0, done.stderr
     assert done.stdout.splitlines()[0] == (
-        "pfl wave: nothing judged; shown, not judged for wave: face"
+        "pfl wave: pass (hand, lower_arm, upper_arm, chest); shown, not judged for wave: face"
     )
     row = next(line for line in done.stdout.splitlines() if line.startswith("face"))
     assert float(row.split()[1]) < 0.0
@@ -345,6 +345,8 @@ def test_a_too_fast_wave_fails_and_runs_compliant_at_its_speed_scale(tmp_path):
     assert done.returncode == 1, done.stderr  # the gesture as configured fails
     result = json.loads(done.stdout)
     assert result["pass"] is False and result["scaled"]["pass"] is True
+    assert result["judged_pass"] == {"hand": False, "lower_arm": True, "upper_arm": True,
+                                     "chest": True}  # all declared, though one is shown
     hand = result["regions"]["hand"]
     assert hand["min_margin_m_s"] < 0.0 and not hand["pass"]
     assert 0.5 < result["speed_scale"] < 1.0

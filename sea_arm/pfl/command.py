@@ -70,6 +70,9 @@ def _result(plan: PflPlan, metrics: dict, out: Path) -> dict:
         "controller": plan.config.controller.mode,
         "as_run": pfl["as_run"],
         "regions_judged": pfl["regions_judged"],
+        # every declared region's pass, whatever --region shows: the verdict's
+        "judged_pass": {name: bool(pfl["by_region"][name].get("pass")) for name in
+                        pfl["regions_judged"]},  # fmt: skip
         "contact_area_cm2": pfl["contact_area_cm2"],
         "regions": rows,
         "speed_scale": min(scales) if scales else None,
@@ -207,10 +210,11 @@ def format_table(result: dict) -> str:
 
 
 def verdict(result: dict) -> tuple[bool, str]:
-    """Whether the gesture as configured passes (every judged region shown, and the contact if
-    the run has one) and the line that says so (``sea-arm pfl`` prints it first, exit 1 if not)."""
-    judged = [n for n in result["regions"] if n in result["regions_judged"]]
-    failing = [n for n in judged if not result["regions"][n].get("pass")]
+    """Whether the gesture as configured passes (every region the scenario declares, shown or
+    not, and the contact if the run has one: the run's ``pfl`` criterion) and the line that says
+    so (``sea-arm pfl`` prints it first, exit 1 if not)."""
+    judged = list(result["judged_pass"])
+    failing = [n for n in judged if not result["judged_pass"][n]]
     contact = result.get("contact")
     if contact and not contact["pass"]:
         failing.append(f"the {contact['region']} contact")
