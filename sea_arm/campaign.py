@@ -50,8 +50,9 @@ SCENARIOS = ("handshake",)  # campaigns draw people for these scenarios
 #   servo's peak torque can be a count or two of its P loop lower). Validated against exact
 #   over 200 seeded people of the default population, tugs included (tests/test_fidelity.py):
 #   identical verdicts; each servo's peak torque within 3 % of its cap, each spring's peak
-#   deflection within 3 %, the peak contact force within 3 % or 0.2 N. (400 Hz misses these: deflections 3.4 % off, contact force 8.8 %;
-#   300 Hz more.) Outside the default population and arm a fast campaign warns.
+#   deflection within 3 %, the peak contact force within 3 % or 0.2 N. (400 Hz misses these:
+#   deflections 3.4 % off, contact force 8.8 %; 300 Hz more.) Outside the default population
+#   and arm a fast campaign warns.
 FIDELITIES: dict[str, tuple[str, ...]] = {
     "exact": (),
     "fast": ("physics.rate_hz=500", "scenario.settle_stop_s=0.3"),
