@@ -345,8 +345,12 @@ def test_a_too_fast_wave_fails_and_runs_compliant_at_its_speed_scale(tmp_path):
     assert done.returncode == 1, done.stderr  # the gesture as configured fails
     result = json.loads(done.stdout)
     assert result["pass"] is False and result["scaled"]["pass"] is True
-    assert result["judged_pass"] == {"hand": False, "lower_arm": True, "upper_arm": True,
-                                     "chest": True}  # all declared, though one is shown
+    assert result["judged_pass"] == {
+        "hand": False,
+        "lower_arm": True,
+        "upper_arm": True,
+        "chest": True,
+    }  # all declared, though one is shown
     hand = result["regions"]["hand"]
     assert hand["min_margin_m_s"] < 0.0 and not hand["pass"]
     assert 0.5 < result["speed_scale"] < 1.0

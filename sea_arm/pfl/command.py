@@ -71,8 +71,9 @@ def _result(plan: PflPlan, metrics: dict, out: Path) -> dict:
         "as_run": pfl["as_run"],
         "regions_judged": pfl["regions_judged"],
         # every declared region's pass, whatever --region shows: the verdict's
-        "judged_pass": {name: bool(pfl["by_region"][name].get("pass")) for name in
-                        pfl["regions_judged"]},  # fmt: skip
+        "judged_pass": {
+            name: bool(pfl["by_region"][name].get("pass")) for name in pfl["regions_judged"]
+        },  # fmt: skip
         "contact_area_cm2": pfl["contact_area_cm2"],
         "regions": rows,
         "speed_scale": min(scales) if scales else None,
