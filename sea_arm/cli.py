@@ -456,19 +456,15 @@ def cmd_pfl(args) -> int:
             command.run_scaled(plan, result, update)
         finally:
             close()
-    passed, line = command.verdict(result)
-    result["pass"] = passed
-    if result.get("scaled", {}).get("ran"):
-        result["scaled"]["pass"] = command.verdict(result["scaled"])[0]
     command.write(result, out)
     if args.json:
         from .runner import _jsonable
 
         print(json.dumps(_jsonable(result), indent=2))
     else:
-        print(line)
+        print(command.verdict(result)[1])
         print(command.format_table(result))
-    return 0 if passed else 1
+    return 0 if result["pass"] else 1
 
 
 def _add_pfl_parser(sub) -> None:

@@ -65,7 +65,7 @@ def _result(plan: PflPlan, metrics: dict, out: Path) -> dict:
     pfl = metrics["pfl"]
     rows = {name: pfl["by_region"][name] for name in plan.regions}
     scales = [row["speed_scale"] for row in rows.values() if row.get("speed_scale")]
-    return {
+    result = {
         "scenario": plan.scenario,
         "controller": plan.config.controller.mode,
         "as_run": pfl["as_run"],
@@ -73,7 +73,7 @@ def _result(plan: PflPlan, metrics: dict, out: Path) -> dict:
         # every declared region's pass, whatever --region shows: the verdict's
         "judged_pass": {
             name: bool(pfl["by_region"][name].get("pass")) for name in pfl["regions_judged"]
-        },  # fmt: skip
+        },
         "contact_area_cm2": pfl["contact_area_cm2"],
         "regions": rows,
         "speed_scale": min(scales) if scales else None,
@@ -82,6 +82,8 @@ def _result(plan: PflPlan, metrics: dict, out: Path) -> dict:
         "out": str(out),
         "figure": str(out / "pfl.png"),
     }
+    result["pass"] = verdict(result)[0]
+    return result
 
 
 def run(plan: PflPlan, progress=None) -> dict:
