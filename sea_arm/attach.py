@@ -118,6 +118,9 @@ def attach(
         servos=tables["servos"],
         springs=tables["springs"],
     )
+    from .model_checks import warn_model_problems
+
+    warn_model_problems(urdf_path)
     enforce(check_design(model, config.servos, config.springs), force, "force=True")
     robot = SeaRobot(
         client_id, body_id, model, config, np.random.default_rng(seed), load_aware=True

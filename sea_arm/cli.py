@@ -213,15 +213,14 @@ def _live_view(out: Path, live, speed: float, hold_s: float | None) -> int:
     import numpy as np
     import tomllib
 
-    from .model import RobotModel
-    from .presets import ROBOTS
+    from .description import load as load_description
 
     robot = tomllib.loads((out / "config.toml").read_text())["robot"]
     log = dict(np.load(out / "log.npz"))
     try:
         from .viz.live import play_live
 
-        play_live(RobotModel(ROBOTS[robot].urdf), log, live, speed)
+        play_live(load_description(robot).model(), log, live, speed)
         until = "Ctrl-C" if hold_s is None else f"{hold_s:g} s (--viz-hold-s)"
         print(f"meshcat viewer: played; the page stays at {live.web_url} until {until}", flush=True)
         deadline = math.inf if hold_s is None else time.monotonic() + hold_s
@@ -367,6 +366,10 @@ def cmd_check(args) -> int:
     if missing:
         raise ConfigError("SEA_TOML", str(sea_toml),
                           f"servos and springs tables for {', '.join(missing)}")  # fmt: skip
+    from .model_checks import model_problems
+
+    for line in model_problems(urdf):
+        print(f"warning: {line}")
     checks = check_design(model, servos, springs, other_poses=args.poses, seed=args.seed)
     for check in checks.values():
         print(check.line())

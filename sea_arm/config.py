@@ -18,6 +18,7 @@ from typing import Any, ClassVar
 
 import tomllib
 
+from .description import load as load_description
 from .errors import ConfigError
 from .presets import (
     DYNAMIXEL,
@@ -420,12 +421,9 @@ class Config:
     scenario: Any = None
 
     def __post_init__(self):
-        _check(
-            self.robot in ROBOTS or self.robot == CUSTOM_ROBOT,
-            "robot",
-            self.robot,
-            f"one of {', '.join(ROBOTS)}, or '{CUSTOM_ROBOT}'",
-        )
+        _check(isinstance(self.robot, str), "robot", self.robot, "a robot name or robot.toml path")
+        if self.robot != CUSTOM_ROBOT:
+            load_description(self.robot)  # refuses an unknown name or a bad description
         for name, spring in self.springs.items():
             servo = self.servos.get(name)
             if servo is not None:
@@ -458,7 +456,7 @@ class Config:
         )
         if self.robot == CUSTOM_ROBOT:  # attached to a user's URDF: SeaRobot checks the names
             return
-        preset = ROBOTS[self.robot]
+        preset = load_description(self.robot)
         seas = set(preset.default_ks_nm_per_deg)
         joint = self.arm.single_joint
         if joint:
@@ -482,31 +480,34 @@ class Config:
                 name in preset.servo_models,
                 f"servos.{name}",
                 name,
-                f"a servo joint of '{self.robot}': {', '.join(preset.servo_models)}",
+                f"a servo joint of '{preset.name}': {', '.join(preset.servo_models)}",
             )
         for name in self.springs:
             _check(
                 name in seas,
                 f"springs.{name}",
                 name,
-                f"an SEA joint of '{self.robot}': {', '.join(sorted(seas))}",
+                f"an SEA joint of '{preset.name}': {', '.join(sorted(seas))}",
             )
 
 
 def default_config(
     robot: str, scenario_params: Any = None, seed: int = 0, single_joint: str = ""
 ) -> Config:
-    """The defaults of ``robot`` with every servo and spring listed by joint name."""
-    preset = ROBOTS[robot]
-    servos = {name: ServoConfig(model=model) for name, model in preset.servo_models.items()}
+    """The defaults of ``robot`` (a built-in name or a robot.toml path) with every servo and
+    spring of its description listed by joint name. A spring table without a damping gets the
+    TPU's Kelvin-Voigt damping, Ks x :data:`TPU_RETARDATION_TIME_S`."""
+    description = load_description(robot)
+    robot = description.key
+    servos = {name: from_dict(ServoConfig, table, f"servos.{name}")
+              for name, table in description.servo_tables.items()}  # fmt: skip
     springs = {}
-    for name, tau0 in preset.default_tau0_nm.items():
-        ks = preset.default_ks_nm_per_deg[name]
-        damping = round(ks * 180.0 / math.pi * TPU_RETARDATION_TIME_S, 4)
-        guard = preset.guard_fraction.get(name, SpringConfig.guard_fraction)
-        springs[name] = SpringConfig(
-            ks_nm_per_deg=ks, damping_nm_s_per_rad=damping, tau0_nm=tau0, guard_fraction=guard
-        )
+    for name, table in description.spring_tables.items():
+        table = dict(table)
+        if "damping_nm_s_per_rad" not in table:
+            ks = table.get("ks_nm_per_deg", SpringConfig.ks_nm_per_deg)
+            table["damping_nm_s_per_rad"] = round(ks * 180.0 / math.pi * TPU_RETARDATION_TIME_S, 4)
+        springs[name] = from_dict(SpringConfig, table, f"springs.{name}")
     return Config(
         robot=robot,
         seed=seed,

@@ -63,3 +63,9 @@ class DaskWorkerWarning(SeaArmWarning):
 
 class FidelityWarning(SeaArmWarning):
     """A campaign at the fast fidelity outside the population and arm it was validated on."""
+
+
+class ModelCheckWarning(SeaArmWarning):
+    """The URDF's model is not what both engines will simulate: a link without ``<inertial>``
+    (PyBullet and Pinocchio assume different masses), or PyBullet's mass or inertia of a link
+    differing from the file's (:mod:`sea_arm.model_checks`)."""

@@ -32,72 +32,123 @@ Reference = Callable[[float], tuple[dict[str, float], dict[str, float]]]
 class ArmIK:
     """placo position IK of the palm, in arm angles by servo name.
 
+    ``frame``: the grasp frame (default: the model's ``hand_frame``); where the URDF has no such
+    frame, the task is on ``model.hand_link`` and its target follows the palm point
+    (``model.palm_m``) as the link turns. ``movable``: the servo joints the IK may move (default:
+    every servo joint); the other servo joints stay at their posture. ``fixed``: {URDF joint: rad}
+    of joints held elsewhere (no servo: held stiff), set there and never moved.
+
     Prefer :func:`shared_arm_ik`: placo never frees a ``RobotWrapper`` (about 160 KB each), so
     one solver per world leaks.
     """
 
-    def __init__(self, model: RobotModel, frame: str = "palm"):
+    def __init__(
+        self,
+        model: RobotModel,
+        frame: str | None = None,
+        movable: tuple[str, ...] | None = None,
+        fixed: dict[str, float] | None = None,
+        names: tuple[str, ...] | None = None,
+    ):
         import placo
 
         self.model = model
         self._lock = threading.Lock()  # one solve at a time: shared solvers serve every thread
+        frame = frame or model.hand_frame
         self.frame = frame
         self.robot = placo.RobotWrapper(str(model.urdf_path), placo.Flags.ignore_collisions)
+        frames = set(self.robot.frame_names())
+        if frame in frames:
+            self.link, self.point = frame, None
+        else:  # a palm point on the hand link (a frame the URDF does not have)
+            self.link, self.point = model.hand_link, np.asarray(model.palm_m, dtype=float)
+            if self.link not in frames:
+                raise ConfigError("hand.link", self.link, f"a link of {model.urdf_path.name}")
+        # the servo joints a solve reports (default: every servo joint of the model)
+        self.names = tuple(names) if names is not None else tuple(model.servo_joints)
+        self.fixed = dict(fixed or {})
+        movable = set(self.names if movable is None else movable)
         self.solver = placo.KinematicsSolver(self.robot)
         self.solver.mask_fbase(True)
         for sea in model.seas:
             self.solver.mask_dof(sea.spring)
+        for name, joint in model.servo_joints.items():
+            if name not in movable or name not in self.names:
+                self.solver.mask_dof(joint)
         self.solver.enable_joint_limits(True)
-        self.task = self.solver.add_position_task(frame, np.zeros(3))
-        self.task.configure(frame, "soft", 1.0)
+        self.task = self.solver.add_position_task(self.link, np.zeros(3))
+        self.task.configure(self.link, "soft", 1.0)
         self.posture = self.solver.add_joints_task()
         self.posture.configure("posture", "soft", POSTURE_WEIGHT)
 
     def solve(
-        self, target_m, posture: dict[str, float], key: str = "scenario.target_m"
+        self,
+        target_m,
+        posture: dict[str, float],
+        key: str = "scenario.target_m",
+        tolerance_m: float = IK_TOLERANCE_M,
     ) -> dict[str, float]:
         """Arm angles [rad] by servo name that put the palm at ``target_m`` (world) [m], from
         ``posture`` (arm angles [rad] of every servo joint: the seed and the posture task's
         target, so that a solve does not depend on the ones before it).
 
         Raises:
-            ConfigError: the target is not reachable within ``IK_TOLERANCE_M``.
+            ConfigError: the target is not reachable within ``tolerance_m``.
         """
-        missing = sorted(set(self.model.servo_joints) - set(posture))
+        missing = sorted(set(self.names) - set(posture))
         if missing:
             raise ValueError(f"IK posture without {missing}: it must give every servo joint")
         with self._lock:
-            return self._solve(target_m, posture, key)
+            return self._solve(target_m, posture, key, tolerance_m)
 
-    def _solve(self, target_m, posture: dict[str, float], key: str) -> dict[str, float]:
+    def _palm(self) -> np.ndarray:
+        transform = self.robot.get_T_world_frame(self.link)
+        if self.point is None:
+            return transform[:3, 3]
+        return transform[:3, 3] + transform[:3, :3] @ self.point
+
+    def _solve(self, target_m, posture: dict[str, float], key: str,
+               tolerance_m: float) -> dict[str, float]:  # fmt: skip
         joint_of = self.model.servo_joints
-        for name, value in posture.items():
-            self.robot.set_joint(joint_of[name], value)
+        for name in self.names:
+            self.robot.set_joint(joint_of[name], posture[name])
         for sea in self.model.seas:
             self.robot.set_joint(sea.spring, 0.0)
-        self.posture.set_joints({joint_of[n]: v for n, v in posture.items()})
-        self.task.target_world = np.asarray(target_m, dtype=float)
+        for joint, value in self.fixed.items():
+            self.robot.set_joint(joint, value)
+        self.posture.set_joints({joint_of[n]: posture[n] for n in self.names})
+        target = np.asarray(target_m, dtype=float)
+        self.task.target_world = target
         for _ in range(IK_ITERATIONS):
             self.robot.update_kinematics()
+            if self.point is not None:  # the link's target that puts the palm point there
+                rotation = self.robot.get_T_world_frame(self.link)[:3, :3]
+                self.task.target_world = target - rotation @ self.point
             self.solver.solve(True)
         self.robot.update_kinematics()
-        reached = self.robot.get_T_world_frame(self.frame)[:3, 3]
-        residual = float(np.linalg.norm(reached - np.asarray(target_m)))
-        if residual > IK_TOLERANCE_M:
+        reached = self._palm()
+        residual = float(np.linalg.norm(reached - target))
+        if residual > tolerance_m:
             raise ConfigError(
                 key,
                 [round(float(v), 4) for v in target_m],
                 f"a palm position the arm can reach (IK misses it by {residual * 100:.1f} cm)",
             )
-        return {name: float(self.robot.get_joint(joint_of[name])) for name in joint_of}
+        return {name: float(self.robot.get_joint(joint_of[name])) for name in self.names}
 
 
-_SHARED_IK: dict[tuple, ArmIK] = {}  # by URDF file (path, mtime, size) and frame
+_SHARED_IK: dict[tuple, ArmIK] = {}  # by URDF file (path, mtime, size), frame and joints
 _SHARED_IK_LOCK = threading.Lock()
 
 
-def shared_arm_ik(model: RobotModel, frame: str = "palm") -> ArmIK:
-    """The process's one :class:`ArmIK` of ``model``'s URDF file and ``frame``.
+def shared_arm_ik(
+    model: RobotModel,
+    frame: str | None = None,
+    movable: tuple[str, ...] | None = None,
+    fixed: dict[str, float] | None = None,
+    names: tuple[str, ...] | None = None,
+) -> ArmIK:
+    """The process's one :class:`ArmIK` of ``model``'s URDF file and these arguments.
 
     placo 0.10.2 never frees a ``RobotWrapper`` (about 160 KB of native memory each): a solver
     per world made every environment or run leak that much. A solve sets every servo joint from
@@ -105,11 +156,18 @@ def shared_arm_ik(model: RobotModel, frame: str = "palm") -> ArmIK:
     """
     path = model.urdf_path.resolve()
     stat = path.stat()
-    key = (str(path), stat.st_mtime_ns, stat.st_size, frame)
+    frame = frame or model.hand_frame
+    joints = (
+        None if movable is None else tuple(movable),
+        tuple(sorted((fixed or {}).items())),
+        None if names is None else tuple(names),
+    )
+    key = (str(path), stat.st_mtime_ns, stat.st_size, frame, model.hand_link,
+           tuple(model.palm_m), joints)  # fmt: skip
     with _SHARED_IK_LOCK:
         ik = _SHARED_IK.get(key)
         if ik is None:
-            ik = _SHARED_IK[key] = ArmIK(model, frame)
+            ik = _SHARED_IK[key] = ArmIK(model, frame, movable, fixed, names)
         return ik
 
 

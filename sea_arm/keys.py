@@ -30,8 +30,11 @@ class Key:
     low_open: bool = False
     choices: tuple[str, ...] = ()
     length: int | None = None  # a list of exactly this many numbers
+    or_toml: bool = False  # besides the choices, the path of a .toml file (a robot description)
 
     def range_text(self) -> str:
+        if self.choices and self.or_toml:
+            return "one of " + ", ".join(self.choices) + ", or the path of a robot.toml"
         if self.choices:
             return "one of " + ", ".join(self.choices)
         if self.low is None and self.high is None:
@@ -42,7 +45,8 @@ class Key:
 
     def check(self, key: str, value) -> None:
         if self.choices:
-            if value not in self.choices:
+            is_toml = self.or_toml and isinstance(value, str) and value.endswith(".toml")
+            if value not in self.choices and not is_toml:
                 raise ConfigError(key, value, self.range_text())
             return
         values = value if isinstance(value, (list, tuple)) else [value]
@@ -72,7 +76,13 @@ RECOVERY_WINDOW = "with the return, longer than the verdict's 3 s for the return
 BENCH_PUSH = "a person's push at the bench tip, a few times the threshold"
 
 KEYS: dict[str, Key] = {
-    "robot": Key("-", "the robot the scenario runs on", choices=("arm", "bench", "rig")),
+    "robot": Key(
+        "-",
+        "the robot the scenario runs on (a social scenario: any robot description)",
+        "urdf/*.robot.toml, sea-arm robot init",
+        choices=("arm", "bench", "rig"),
+        or_toml=True,
+    ),
     "seed": Key("-", "seed of every random draw (noise, jitter)", "", 0, 2**32 - 1),
     "physics.rate_hz": Key(
         "Hz",
@@ -284,7 +294,12 @@ KEYS: dict[str, Key] = {
     "scenario.shake_duration_s": Key("s", "shake duration", PERSON_TIME, 0, 20),
     "scenario.shake_delay_s": Key("s", "from the grip to the shake", PERSON_TIME, 0, 20),
     "scenario.tug_force_n": Key(
-        "N", "tug force, world axes", "a person's pull, at most 100 N", -100, 100, length=3
+        "N",
+        "tug force, the person's axes (x towards them, z up)",
+        "a person's pull, at most 100 N",
+        -100,
+        100,
+        length=3,
     ),  # fmt: skip
     "scenario.tug_start_s": Key("s", "tug start after the grip", PERSON_TIME, 0, 20),
     "scenario.tug_rise_s": Key("s", "tug rise", "a person", 0.01, 10),

@@ -44,6 +44,9 @@ class RobotModel:
     def __init__(self, urdf_path: str | Path, xml: str | None = None):
         """``urdf_path``: the URDF file; or, with ``xml`` (the URDF's text), its name only."""
         self.urdf_path = Path(urdf_path)
+        # the grasp frame of the metrics and the IK (a robot description sets its own)
+        self.hand_frame = "palm"
+        self.hand_link, self.palm_m = "palm", (0.0, 0.0, 0.0)
         if xml is None and not self.urdf_path.is_file():
             raise ModelError(f"URDF {self.urdf_path} does not exist")
         try:
@@ -151,12 +154,31 @@ class RobotModel:
         jac = pin.getFrameJacobian(self.model, self.data, frame_id, pin.LOCAL_WORLD_ALIGNED)
         return jac[:3, :]
 
+    def point_position(self, q: np.ndarray, frame: str, point_m) -> np.ndarray:
+        """World position of ``point_m`` [m], given in ``frame``'s axes from its origin."""
+        pin.forwardKinematics(self.model, self.data, q)
+        placement = pin.updateFramePlacement(self.model, self.data, self.model.getFrameId(frame))
+        return placement.act(np.asarray(point_m, dtype=float)).copy()
+
     def frame_position(self, q: np.ndarray, frame: str) -> np.ndarray:
         """World position of ``frame``'s origin [m]."""
         pin.forwardKinematics(self.model, self.data, q)  # the joints, then this frame only
         return pin.updateFramePlacement(
             self.model, self.data, self.model.getFrameId(frame)
         ).translation.copy()
+
+    def add_point_frame(self, name: str, link: str, point_m) -> None:
+        """Add the frame ``name`` at ``point_m`` [m] in ``link``'s URDF frame (same axes), e.g. a
+        palm point on a hand link that has no frame of its own there."""
+        if not self.model.existFrame(link):
+            raise ModelError(f"link '{link}' is not in {self.urdf_path.name}")
+        parent_id = self.model.getFrameId(link)
+        parent = self.model.frames[parent_id]
+        offset = pin.SE3(np.eye(3), np.asarray(point_m, dtype=float))
+        frame = pin.Frame(name, parent.parentJoint, parent_id, parent.placement * offset,
+                          pin.FrameType.OP_FRAME)  # fmt: skip
+        self.model.addFrame(frame)
+        self.data = self.model.createData()
 
     def total_mass(self) -> float:
         return float(sum(inertia.mass for inertia in self.model.inertias))

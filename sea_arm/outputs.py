@@ -80,6 +80,29 @@ def first_names(names: list[str], count: int = 3) -> str:
     return ", ".join(names[:count]) + (", ..." if len(names) > count else "")
 
 
+def umask() -> int:
+    """The process's umask (read from /proc where it can be, so that it is never changed)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def file_mode() -> int:
+    """The mode of a file the user writes (0644 under umask 022), not mkstemp's 0600."""
+    return 0o666 & ~umask()
+
+
+def folder_mode() -> int:
+    """The mode of a folder the user makes (0755 under umask 022), not mkdtemp's 0700."""
+    return 0o777 & ~umask()
+
+
 def can_create_in(parent: Path) -> bool:
     """Whether a folder can be made in ``parent`` (``os.access`` says yes for root in /proc)."""
     try:
@@ -98,6 +121,7 @@ def staged_folder(out: Path, key: str = "--out") -> Iterator[Path]:
     check_out_folder(out, key)
     try:
         stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.new-", dir=out.parent))
+        os.chmod(stage, folder_mode())  # the results folder, as mkdir would make it
     except OSError as err:
         raise ConfigError(key, str(out), f"a folder that can be written ({err.strerror})") from None
     try:
@@ -119,11 +143,13 @@ def staged_folder(out: Path, key: str = "--out") -> Iterator[Path]:
 
 
 def write_atomic(path: Path, data: str | bytes) -> None:
-    """Write ``data`` to ``path`` whole: a temporary file in the same folder, synced, renamed."""
+    """Write ``data`` to ``path`` whole: a temporary file in the same folder, synced, renamed;
+    its mode honours the umask."""
     path = Path(path)
     raw = data.encode() if isinstance(data, str) else data
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
+        os.fchmod(fd, file_mode())  # as open() would create it, not mkstemp's 0600
         with os.fdopen(fd, "wb") as handle:
             handle.write(raw)
             handle.flush()

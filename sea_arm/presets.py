@@ -6,7 +6,6 @@ al., "Design and experimental validation of a 3D-printed torsional SEA"), or a m
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from pathlib import Path
 
 # the servo datasheets live in catalogue.py; these names stay importable from here
@@ -18,6 +17,11 @@ from .catalogue import (  # noqa: F401
     TICKS_PER_REV,
     DynamixelDatasheet,
 )
+
+# The built-in robots are data: urdf/arm.robot.toml, bench.robot.toml and rig.robot.toml
+# (sea_arm.description), read when first asked for. A test keeps the arm's shoulder spring at the
+# paper's eq. 1 for its MX-64 (tests/test_config.py).
+from .description import ROBOTS, RobotDescription  # noqa: F401
 
 URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
 
@@ -41,61 +45,9 @@ def eq1_stiffness_nm_per_deg(max_torque_nm: float, deflection_deg: float = 10.0)
     return 0.7 * max_torque_nm / deflection_deg
 
 
-@dataclass(frozen=True)
-class RobotPreset:
-    """A URDF and the servo model of each of its servo joints, by joint name."""
-
-    name: str
-    urdf: Path
-    servo_models: dict[str, str]  # SEA name or rigid joint name -> Dynamixel model
-    default_tau0_nm: dict[str, float]  # SEA name -> torque threshold [N m] (modelling choice)
-    default_ks_nm_per_deg: dict[str, float]  # SEA name -> spring stiffness [N m/deg]
-    # SEA name -> deflection-guard share of the design deflection, where not SpringConfig's 85 %
-    guard_fraction: dict[str, float] = field(default_factory=dict)
-
-
-def _eq1_ks(model: str) -> float:
+def eq1_ks_nm_per_deg(model: str) -> float:
+    """The paper's eq. 1 spring of ``model`` at 12 V and the paper's Torque Limit register,
+    rounded to 0.1 mN m/deg (the built-in arm's shoulder)."""
     return round(
         eq1_stiffness_nm_per_deg(servo_max_torque_nm(model, 12.0, PAPER_TORQUE_LIMIT_REGISTER)), 4
     )
-
-
-ROBOTS = {
-    "bench": RobotPreset(
-        "bench",
-        URDF_DIR / "sea_bench.urdf",
-        {"bench": "MX-28"},
-        # 0.2 N m: about a third of the 0.64 N m design torque, well above one encoder count
-        # (0.066 N m/deg x 0.3 deg = 0.02 N m). The paper gives no value.
-        {"bench": 0.2},
-        {"bench": PAPER_KS_NM_PER_DEG},
-    ),
-    "rig": RobotPreset(
-        "rig",
-        URDF_DIR / "sea_rig.urdf",
-        {"rig": "MX-28"},
-        {"rig": 0.2},
-        {"rig": PAPER_KS_NM_PER_DEG},
-    ),
-    "arm": RobotPreset(
-        "arm",
-        URDF_DIR / "social_arm.urdf",
-        {
-            "shoulder_pitch": "MX-64",
-            "shoulder_roll": "MX-64",
-            "upper_arm_yaw": "MX-28",
-            "elbow": "MX-28",
-        },
-        # Thresholds: the elbow 0.2 N m, about 0.9 N at the palm; the shoulder 0.7 N m, about
-        # 1.6 N at the palm of the outstretched arm. The shoulder's estimate at gesture speed
-        # reaches 0.40 N m untouched (handshake-nominal; the inertial term on a 0.3 deg encoder;
-        # earlier releases measured 0.54 N m and a false switch at 0.5 N m). Modelling choices.
-        {"shoulder_pitch": 0.7, "elbow": 0.2},
-        # Shoulder: eq. 1 for the MX-64 (0.7 x 2.19 N m / 10 deg); elbow: the paper's spring.
-        {"shoulder_pitch": _eq1_ks("MX-64"), "elbow": PAPER_KS_NM_PER_DEG},
-        # The shoulder's eq.-1 spring holds the outstretched arm at 8.3 deg of its 10 (83 %,
-        # urdf/README.md): a guard at 85 % would yield to the arm's own weight (a single-joint
-        # sine then switched 56 times); its guard sits at the design deflection itself.
-        {"shoulder_pitch": 1.0},
-    ),
-}

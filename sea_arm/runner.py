@@ -16,6 +16,7 @@ import numpy as np
 
 from . import scenarios
 from .config import Config, default_config, dump_toml, load_toml, merge, parse_set
+from .description import load as load_description
 from .errors import ConfigError
 from .figures import stamp
 from .keys import check_ranges
@@ -45,6 +46,11 @@ def build_config(
         if isinstance(arm, dict) and "single_joint" in arm:
             single_joint = arm["single_joint"]
     robot, layers = scenario.robot, [scenario.defaults]
+    for layer in user:
+        if "robot" in layer:
+            robot = _robot_of(scenario, scenario_name, layer["robot"])
+    if single_joint and robot not in (scenario.robot, "arm"):
+        raise ConfigError("robot", robot, f"'arm' for arm.single_joint ({scenario_name})")
     if single_joint:
         if scenario.single_joint_defaults is None:
             raise ConfigError(
@@ -58,9 +64,14 @@ def build_config(
             layers.append(scenario.single_joint_defaults(single_joint))
         # else: Config refuses the name below, with the list of SEA joints
     config = default_config(robot, scenario.params_type())
+    robot = config.robot  # a description's absolute path
+    from .scenarios.social import scenario_defaults
+
+    description = load_description(robot)
+    layers[:0] = [description.config, scenario_defaults(description, scenario.params_type)]
     for layer in layers + user:
-        if "robot" in layer and layer["robot"] != robot:
-            raise ConfigError("robot", layer["robot"], f"'{robot}' for {scenario_name}")
+        if "robot" in layer:
+            layer = {**layer, "robot": robot}  # checked above, as given
         config = merge(config, layer)
     check_ranges(config)
     whole = getattr(config.scenario, "check_whole", None)  # checks across the scenario's keys
@@ -70,6 +81,20 @@ def build_config(
         except ConfigError as err:
             raise err.prefixed("scenario") from None
     return config
+
+
+def _robot_of(scenario, scenario_name: str, value: Any) -> str:
+    """The robot a ``robot =`` layer names for ``scenario``, checked: its own robot, or (a
+    scenario that runs on any robot) a built-in name or a robot.toml path."""
+    if value == scenario.robot:
+        return value
+    if not scenario.any_robot:
+        raise ConfigError("robot", value, f"'{scenario.robot}' for {scenario_name}")
+    if not isinstance(value, str):
+        raise ConfigError("robot", value, "a robot name or the path of a robot.toml")
+    description = load_description(value)
+    description.require_hand(scenario_name)
+    return value
 
 
 def _jsonable(value: Any) -> Any:
@@ -132,11 +157,9 @@ def _run_into(scenario, scenario_name: str, config: Config, stage: Path, progres
     warnings = []
     if replay and result.log:
         try:
-            from .model import RobotModel
-            from .presets import ROBOTS
             from .viz.scene import RunScene
 
-            size = RunScene(RobotModel(ROBOTS[config.robot].urdf), result.log).write_replay(
+            size = RunScene(load_description(config.robot).model(), result.log).write_replay(
                 stage / "replay.html"
             )
             metrics["replay_html_bytes"] = size

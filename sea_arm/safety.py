@@ -80,9 +80,13 @@ def touching_window(log: dict, margin_s: float) -> np.ndarray:
     return out
 
 
-def palm_positions(log: dict, model: RobotModel, which: str, frame: str = "palm") -> np.ndarray:
+def palm_positions(
+    log: dict, model: RobotModel, which: str, frame: str | None = None
+) -> np.ndarray:
     """Palm positions [m] per sample: ``which`` = "actual" (logged joint angles) or "nominal"
-    (the reference arm angles, springs undeflected)."""
+    (the reference arm angles, springs undeflected); ``frame``: the model's grasp frame by
+    default."""
+    frame = frame or model.hand_frame
     n = len(log["time_s"])
     qs = np.zeros((n, model.model.nq))
     for sea in model.seas:

@@ -222,6 +222,9 @@ def seaify(
         _split(robot, by_name[name], preset)
         notes += rename_joint_references(robot, name, f"{name}{MOTOR}")
         used[name] = preset
+    from .model_checks import warn_model_problems
+
+    warn_model_problems(source)
     missing = absolute_meshes(robot, source.resolve().parent, [Path(d) for d in package_dirs])
     if missing:
         import warnings

@@ -16,14 +16,19 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from .config import Config
-from .model import PyBulletJointMap, RobotModel
-from .presets import ROBOTS
-from .robot import SeaRobot
+from .config import CUSTOM_ROBOT, Config
+from .description import load as load_description
+from .model import PyBulletJointMap
+from .robot import LOCK_FORCE_NM, SeaRobot
 
 Vector = tuple[float, float, float]
-# where plant.payload_kg sits: a point mass at this link's frame (the arm's palm, the bench's tip)
-PAYLOAD_LINKS = {"arm": "palm", "bench": "bench_tip", "rig": "flywheel"}
+
+
+def payload_link(robot: str) -> str:
+    """Where ``plant.payload_kg`` sits: a point mass at this link's frame (the description's
+    ``payload_link``: the arm's palm, the bench's tip, the rig's flywheel; a hand link); a
+    robot attached to a user's own loop has none ("")."""
+    return "" if robot == CUSTOM_ROBOT else load_description(robot).payload_link
 
 
 def _cross(a: Vector, b: Vector) -> Vector:
@@ -114,6 +119,7 @@ class Recorder:
         self._count = 0  # rows
         self._row: list[float] = []
         self._plan = None  # per servo joint: what a row reads, built on the first row
+        self._unmanaged = None  # (URDF joint, dof index) of the joints without a servo
         self._table = None  # (rows, columns) of the last arrays()
 
     def add(self, key: str, value: float) -> None:
@@ -150,6 +156,8 @@ class Recorder:
             if spring_v is not None:
                 keys += [f"{name}.spring_rad", f"{name}.spring_torque_nm",
                          f"{name}.tau_interaction_nm"]  # fmt: skip
+        for name, _ in self._unmanaged:  # held stiff (or the user's): the angle, as a reference
+            keys += [f"{name}.arm_rad", f"{name}.motor_rad", f"{name}.reference_rad"]
         return keys
 
     def record(self, sim: Simulation, references: dict[str, float], tick: bool = True) -> None:
@@ -158,6 +166,7 @@ class Recorder:
         robot = sim.robot
         if self._plan is None:
             self._plan = self._plan_for(robot)
+            self._unmanaged = [(n, robot.model.v_index[n]) for n in robot.unmanaged]
         states = pb.getJointStates(robot.body_id, robot._all_indices,
                                    physicsClientId=robot.client_id)  # fmt: skip
         positions = [st[0] for st in states]  # true angles, in dof order
@@ -184,6 +193,8 @@ class Recorder:
                 # the plant's elastic torque (the estimator's belief is tau_interaction_nm)
                 row += (deflection, -plant_spring.torque(deflection, 0.0),
                         readings[name].tau_interaction_nm)  # fmt: skip
+        for _, v in self._unmanaged:
+            row += (positions[v], positions[v], positions[v])
         self._row = row
         for load in sim.loads:
             record = getattr(load, "record", None)
@@ -231,7 +242,8 @@ class Simulation:
     """One robot in a private PyBullet client. Use as a context manager, or call :meth:`close`."""
 
     def __init__(self, config: Config, held_joints: Iterable[str] = ()):
-        preset = ROBOTS[config.robot]
+        preset = load_description(config.robot)
+        self.description = preset
         self.config = config
         self.client_id = pb.connect(pb.DIRECT)
         cid = self.client_id
@@ -243,7 +255,7 @@ class Simulation:
             flags=pb.URDF_USE_INERTIA_FROM_FILE,
             physicsClientId=cid,
         )
-        self.model = RobotModel(preset.urdf)
+        self.model = preset.model()
         links = range(-1, pb.getNumJoints(self.body_id, physicsClientId=cid))
         self._link_dynamics = {  # the URDF's masses and inertias, before any plant factor
             j: pb.getDynamicsInfo(self.body_id, j, physicsClientId=cid)[:3:2] for j in links
@@ -260,6 +272,7 @@ class Simulation:
         self.loads: list[ExternalLoad] = []
         self.time_s = 0.0
         self._references: tuple[dict, dict] = ({}, {})  # the last controller period's
+        self._hold_stiff()
         self._loaded_state = pb.saveState(physicsClientId=cid)
 
     def reconfigure(self, config: Config) -> None:
@@ -285,6 +298,34 @@ class Simulation:
         self.loads = []
         self.time_s = 0.0
         self._references = ({}, {})
+        self._hold_stiff()
+
+    def _hold_stiff(self) -> None:
+        """The joints without a servo (the user's own, :attr:`SeaRobot.unmanaged`) are held
+        stiff at the description's rest pose by a position lock: ``held_stiff`` {URDF joint:
+        rad}."""
+        rest = self.description.rest_positions(self.model.servo_joints)
+        self.held_stiff = {name: rest.get(name, 0.0) for name in self.robot.unmanaged}
+
+    def _lock_stiff(self) -> None:
+        if not self.held_stiff:
+            return
+        cid, body = self.client_id, self.body_id
+        indices = self.robot.joint_map.indices(list(self.held_stiff))
+        for j, value in zip(indices, self.held_stiff.values(), strict=True):
+            pb.resetJointState(body, j, value, 0.0, physicsClientId=cid)
+        pb.setJointMotorControlArray(
+            body,
+            indices,
+            pb.POSITION_CONTROL,
+            targetPositions=list(self.held_stiff.values()),
+            forces=[LOCK_FORCE_NM] * len(indices),
+            physicsClientId=cid,
+        )
+
+    def fixed_positions(self) -> dict[str, float]:
+        """{URDF joint: rad} of the joints held stiff (to complete a configuration vector)."""
+        return dict(self.held_stiff)
 
     def _apply_plant(self, config: Config) -> None:
         """Link masses and inertias x ``plant.mass_scale``, and the payload, in PyBullet only:
@@ -293,7 +334,7 @@ class Simulation:
         payload_link = None
         if plant.payload_kg > 0.0:
             payload_link = PyBulletJointMap(pb, self.body_id, cid).link_index[
-                PAYLOAD_LINKS[config.robot]
+                self.description.payload_link
             ]
         for link, (mass, inertia) in self._link_dynamics.items():
             if link == -1:
@@ -328,6 +369,7 @@ class Simulation:
         return self.robot.dt_physics
 
     def reset(self, arm_angles: dict[str, float]) -> None:
+        self._lock_stiff()
         self.robot.reset(arm_angles)
         self.time_s = 0.0
         self._references = ({}, {})

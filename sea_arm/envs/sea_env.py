@@ -8,6 +8,7 @@ and physics runs at 1 kHz. No second copy of the physics: the worlds are
 
 from __future__ import annotations
 
+import json
 import math
 from abc import abstractmethod
 
@@ -24,7 +25,7 @@ from ..peaks import SATURATION_FRACTION
 from ..population import RANGES, Person
 from ..runner import build_config
 from ..safety import ISO_QUASI_STATIC_N
-from ..scenarios.social import FOREARM_GRIP_M, handshake_trajectory, wave_trajectory
+from ..scenarios.social import handshake_trajectory, person_to_world, wave_trajectory
 from ..simulation import Simulation
 
 FEATURES = ("arm_rad", "velocity_rad_s", "spring_rad", "tau_interaction_nm", "reference_rad",
@@ -93,7 +94,7 @@ class SeaArmEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 25}
     scenario = ""  # the sea-arm scenario whose configuration and gesture this env uses
     region = "hand"
-    tip = "palm"
+    tip = ""  # the frame of the palm feature ("": the robot description's grasp frame)
 
     def __init__(
         self,
@@ -107,6 +108,7 @@ class SeaArmEnv(gym.Env):
         w_violation: float = 10.0,
         overload_steps: int = 2,
         config_sets: tuple[str, ...] = (),
+        robot: str | None = None,
     ):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r}: one of {self.metadata['render_modes']}")
@@ -117,8 +119,10 @@ class SeaArmEnv(gym.Env):
                         "action": w_action}  # fmt: skip
         self.w_violation = w_violation
         self.overload_steps = overload_steps
-        self.base_config: Config = build_config(self.scenario, sets=list(config_sets))
+        sets = ([f"robot={json.dumps(str(robot))}"] if robot else []) + list(config_sets)
+        self.base_config: Config = build_config(self.scenario, sets=sets)
         self.sim = Simulation(self.base_config)
+        self.tip = self.tip or self.sim.model.hand_frame
         self.robot = self.sim.robot
         self.joint_names = list(self.robot.servo_names)
         self.sea_names = [n for n in self.joint_names if n in self.robot.springs]
@@ -312,8 +316,7 @@ class SeaArmEnv(gym.Env):
 def _tiny_render(sim: Simulation, width: int = 320, height: int = 240) -> np.ndarray:
     """An RGB image from PyBullet's TinyRenderer (no display needed)."""
     cid = sim.client_id
-    target = (0.05, -0.2, 0.9) if sim.config.robot == "arm" else (0.0, -0.1, 0.3)
-    distance = 1.3 if sim.config.robot == "arm" else 0.7
+    target, distance = sim.description.view
     view = pb.computeViewMatrixFromYawPitchRoll(target, distance, 60.0, -15.0, 0.0, 2,
                                                 physicsClientId=cid)  # fmt: skip
     projection = pb.computeProjectionMatrixFOV(50.0, width / height, 0.05, 5.0, physicsClientId=cid)
@@ -343,8 +346,10 @@ class HandshakeEnv(SeaArmEnv):
         shake = shake_motion(grip + p.shake_delay_s, p.shake_duration_s, p.shake_frequency_hz,
                              p.shake_amplitude_m)  # fmt: skip
         tug = pull_profile(grip + p.tug_start_s, p.tug_rise_s, p.tug_hold_s, p.tug_release_s,
-                           tuple(p.tug_force_n))  # fmt: skip
-        return HandCoupling("palm", (0.0, 0.0, 0.0), grip, grip + p.contact_s, p.grasp_s,
+                           person_to_world(self.sim.description, p.tug_force_n))  # fmt: skip
+        description = self.sim.description
+        return HandCoupling(description.hand_link, description.palm_m, grip, grip + p.contact_s,
+                            p.grasp_s,
                             p.release_s, p.grip_stiffness_n_per_m, p.grip_damping_n_s_per_m,
                             shake, tug)  # fmt: skip
 
@@ -367,8 +372,10 @@ class WaveEnv(SeaArmEnv):
         duration = float(rng.uniform(0.5, 1.5))
         stiffness = _uniform(rng, "grip_stiffness_n_per_m")
         damping = _uniform(rng, "grip_damping_n_s_per_m")
-        return HandCoupling("forearm_link", FOREARM_GRIP_M, start, start + duration, p.grasp_s,
-                            p.release_s, stiffness, damping)  # fmt: skip
+        description = self.sim.description
+        return HandCoupling(description.forearm_link, description.forearm_grip_m, start,
+                            start + duration, p.grasp_s, p.release_s, stiffness,
+                            damping)  # fmt: skip
 
 
 class BenchEnv(SeaArmEnv):

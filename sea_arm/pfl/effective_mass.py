@@ -44,7 +44,7 @@ import pinocchio as pin
 
 from ..model import RobotModel
 from ..presets import DYNAMIXEL
-from ..simulation import PAYLOAD_LINKS
+from ..simulation import payload_link
 
 LIMITS = ("sea", "locked", "rigid_sim")
 LIMIT_LABELS = {
@@ -155,7 +155,7 @@ class ContactInertia:
             reflected_inertias(model, config),
             config.plant.mass_scale,
             config.plant.payload_kg,
-            PAYLOAD_LINKS.get(config.robot, "palm"),
+            payload_link(config.robot),
         )
 
     def frame_id(self, link: str) -> int:

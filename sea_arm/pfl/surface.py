@@ -3,7 +3,9 @@
 We do not model where the person stands, so every link that has a collision shape (the parts
 PyBullet lets touch anything: on the social arm the upper-arm tube, the forearm and the hand)
 is represented by the outer points of its shapes: a box's 8 corners, a cylinder's two end rims
-(``RIM_POINTS`` each), a sphere's 6 poles and 8 diagonals. A rigid body's point velocity is an
+(``RIM_POINTS`` each), a sphere's 6 poles and 8 diagonals, a mesh the 8 corners of its
+vertices' bounding box in its own frame (a box that encloses the mesh: its corners are at
+least as fast as any point of the mesh, so a mesh link is judged conservatively). A rigid body's point velocity is an
 affine function of the point, so its speed is convex in the point and its largest value over a
 convex shape is reached at an extreme point: the corners and rims bound the speed of every
 point of the link (a rim's 12 samples miss its exact maximum by at most 3.4 % of
@@ -50,8 +52,36 @@ def _rotation_rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
     )
 
 
-def _shape_points(geometry: ET.Element) -> np.ndarray | None:
-    """Outer points of one URDF geometry in its own frame, or None for a mesh."""
+def _mesh_points(mesh: ET.Element, base: Path) -> np.ndarray | None:
+    """The 8 corners of a mesh's bounding box (scaled) in its own frame, or None when its file
+    cannot be read (a ``package://`` path: seaify makes mesh paths absolute)."""
+    import trimesh
+
+    filename = mesh.get("filename", "")
+    if filename.startswith("file://"):
+        filename = filename[len("file://") :]
+    path = Path(filename) if Path(filename).is_absolute() else base / filename
+    if "://" in filename or not path.is_file():
+        return None
+    try:
+        loaded = trimesh.load(str(path), force="mesh", process=False)
+        vertices = np.asarray(loaded.vertices, dtype=float)
+    except Exception:  # an unreadable mesh: the link is left out, as before meshes were read
+        return None
+    if vertices.size == 0:
+        return None
+    scale = np.array([float(v) for v in mesh.get("scale", "1 1 1").split()])
+    vertices = vertices * scale
+    low, high = vertices.min(axis=0), vertices.max(axis=0)
+    return np.array([[x, y, z] for x in (low[0], high[0]) for y in (low[1], high[1])
+                     for z in (low[2], high[2])])  # fmt: skip
+
+
+def _shape_points(geometry: ET.Element, base: Path | None = None) -> np.ndarray | None:
+    """Outer points of one URDF geometry in its own frame (None: an unreadable mesh)."""
+    mesh = geometry.find("mesh")
+    if mesh is not None:
+        return _mesh_points(mesh, base or Path("."))
     box = geometry.find("box")
     if box is not None:
         half = np.array([float(v) for v in box.get("size").split()]) / 2.0
@@ -77,8 +107,9 @@ def _shape_points(geometry: ET.Element) -> np.ndarray | None:
 
 
 def outer_points(urdf_path: str | Path, moving_links: set[str]) -> list[LinkPoints]:
-    """The outer points of every link in ``moving_links`` that has a box, cylinder or sphere
-    collision shape, in URDF order (mesh shapes are skipped: no closed form)."""
+    """The outer points of every link in ``moving_links`` that has a box, cylinder, sphere or
+    (readable) mesh collision shape, in URDF order."""
+    base = Path(urdf_path).resolve().parent
     robot = ET.parse(urdf_path).getroot()
     out = []
     for link in robot.iter("link"):
@@ -88,7 +119,7 @@ def outer_points(urdf_path: str | Path, moving_links: set[str]) -> list[LinkPoin
         points = []
         for collision in link.findall("collision"):
             geometry = collision.find("geometry")
-            local = _shape_points(geometry) if geometry is not None else None
+            local = _shape_points(geometry, base) if geometry is not None else None
             if local is None:
                 continue
             origin = collision.find("origin")

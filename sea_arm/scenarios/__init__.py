@@ -31,6 +31,9 @@ class Scenario:
     # power and force limiting (sea_arm.pfl.PflSpec): the body regions the scenario can meet,
     # its contact and its time scale; None: no PFL analysis (``sea-arm pfl`` refuses it)
     pfl: Any = None
+    # the scenario runs on any robot description with a hand (``robot = "PATH/robot.toml"``),
+    # not only on ``robot``
+    any_robot: bool = False
 
 
 REGISTRY: dict[str, Scenario] = {}

@@ -19,7 +19,6 @@ from ..simulation import PointForce, Recorder, Simulation
 from ..trajectory import WaypointTrajectory
 from . import Scenario, ScenarioResult, register
 
-HAND_FRAME = {"arm": "palm", "bench": "bench_tip"}
 SERVO_LOAD_FRACTION = 0.7  # the paper's safety factor on the servo's maximum torque
 MAX_POSE_ATTEMPTS = 20000
 
@@ -103,11 +102,11 @@ def move_duration(robot, start: dict, target: dict, minimum_s: float) -> float:
 def run(config: Config, progress=None) -> ScenarioResult:
     params: ArmHoldParams = config.scenario
     rng = np.random.default_rng(config.seed)
-    hand_frame = HAND_FRAME[config.robot]
     force = tuple(config.probe.hand_force_n)
     probing = any(v != 0.0 for v in force)
     with Simulation(config) as sim:
         robot, model = sim.robot, sim.model
+        hand_frame = model.hand_frame
         poses = sample_poses(sim, params, rng)
         start = {name: 0.0 for name in robot.servo_names}
         start.update(poses[0])

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import Config, _check
-from ..gestures import GestureTrajectory, check_speeds, shared_arm_ik
+from ..gestures import IK_TOLERANCE_M, GestureTrajectory, check_speeds, shared_arm_ik
 from ..human import ZERO, BumpBody, HandCoupling, hand_tug, pull_profile, shake_motion
 from ..pfl import PflSpec, pfl_metrics
 from ..safety import ISO_BODY_MODEL, RECOVERY_BAND_M, RELEASE_SETTLE_S, safety_metrics
@@ -42,15 +42,11 @@ from . import Scenario, ScenarioResult, register
 # the effect); the shoulder's threshold is 0.7 N m (presets.py).
 ARM_DEFAULTS = {"estimator": {"inertial": True, "velocity_filter_hz": 5.0}}
 
-REST_DEG = {"shoulder_pitch": 5.0, "shoulder_roll": 5.0, "upper_arm_yaw": 0.0, "elbow": 15.0}
-HANDSHAKE_SEED = {"shoulder_pitch": 0.4, "shoulder_roll": 0.1, "upper_arm_yaw": 0.0, "elbow": 1.2}
-WAVE_SEED_DEG = {
-    "shoulder_pitch": 30.0,
-    "shoulder_roll": 60.0,
-    "upper_arm_yaw": 0.0,
-    "elbow": 100.0,
-}
-FOREARM_GRIP_M = (0.0, 0.0, -0.12)  # where a person grabs the forearm, in its frame [m]
+# The robot's rest pose, IK seeds, grasp frame, forearm grip, targets and where the person
+# stands come from its description (robot.toml, sea_arm.description): urdf/arm.robot.toml for
+# the built-in arm.
+
+WAVE_SIDE_TOLERANCE = 0.2  # a wave's side reached within this share of side_m (see below)
 
 # physical ranges of the person's parameters (refused outside them)
 GRIP_STIFFNESS_RANGE = (100.0, 3000.0)  # [N/m]
@@ -101,7 +97,9 @@ class HandshakeParams(PersonParams):
     shake_amplitude_m: float = 0.02
     shake_duration_s: float = 1.3
     shake_delay_s: float = 0.25  # from the grip to the start of the shake [s]
-    tug_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)  # world axes [N]
+    # the person's axes (person_frame: x towards the person, z up; the built-in arm's are the
+    # world's) [N]
+    tug_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
     tug_start_s: float = 0.4  # after the grip [s]
     tug_rise_s: float = 0.2
     tug_hold_s: float = 0.6
@@ -211,13 +209,49 @@ WAVE_HOLD_PFL = PflSpec(WAVE_REGIONS, "lower_arm", False, _wave_slowed)  # a hel
 WAVE_BUMP_PFL = PflSpec(WAVE_REGIONS, "lower_arm", True, _wave_slowed)  # an impact
 
 
-def _rest() -> dict[str, float]:
-    return {name: math.radians(v) for name, v in REST_DEG.items()}
+def _rest(sim: Simulation) -> dict[str, float]:
+    """The rest pose [rad] of every servo joint (the description's; 0 where it gives none)."""
+    rest = sim.description.rest_rad
+    names = sim.robot.servo_names
+    out = {name: value for name, value in rest.items() if name in names}
+    out.update({name: 0.0 for name in names if name not in out})
+    return out
+
+
+def gesture_ik(sim: Simulation):
+    """The shared placo IK of ``sim``'s robot: the palm of its grasp frame, moving the
+    description's gesture joints (every other servo joint at rest, joints without a servo held
+    stiff)."""
+    description = sim.description
+    description.require_hand("a gesture")
+    names = tuple(sim.robot.servo_names)
+    movable = tuple(n for n in description.gesture_joints if n in names) or names
+    return shared_arm_ik(sim.model, None, movable, sim.fixed_positions(), names)
+
+
+def _seed(sim: Simulation, seed: dict[str, float]) -> dict[str, float]:
+    """The rest pose with ``seed``'s angles laid over it (an IK seed of every servo joint)."""
+    out = _rest(sim)
+    out.update({name: value for name, value in seed.items() if name in out})
+    return out
+
+
+def scenario_defaults(description, params_type) -> dict:
+    """The scenario keys a robot description sets: the handshake target, the wave's raised
+    palm (``{"scenario": {...}}``, empty where the description gives none)."""
+    fields = {f for f in getattr(params_type, "__dataclass_fields__", {})}
+    out = {}
+    if "target_m" in fields and description.handshake_target_m is not None:
+        out["target_m"] = list(description.handshake_target_m)
+    if "center_m" in fields and description.wave_center_m is not None:
+        out["center_m"] = list(description.wave_center_m)
+    return {"scenario": out} if out else {}
 
 
 def handshake_pose(sim: Simulation, p: HandshakeParams) -> dict[str, float]:
     """The arm angles that put the palm at the handshake target (placo IK)."""
-    return shared_arm_ik(sim.model).solve(p.target_m, HANDSHAKE_SEED, "scenario.target_m")
+    seed = _seed(sim, sim.description.handshake_seed_rad)
+    return gesture_ik(sim).solve(p.target_m, seed, "scenario.target_m")
 
 
 def handshake_trajectory(
@@ -230,12 +264,12 @@ def handshake_trajectory(
     ``speed_fractions``: the servo-speed check of a gesture with the same moves (only the hold
     differs), so that it is not repeated."""
     pose = pose if pose is not None else handshake_pose(sim, p)
-    trajectory = GestureTrajectory(_rest())
+    trajectory = GestureTrajectory(_rest(sim))
     trajectory.move(pose, p.reach_s, "scenario.reach_s").hold(p.pre_contact_s)
     trajectory.mark("grip")
     trajectory.hold(p.contact_s)
     trajectory.mark("release")
-    trajectory.move(_rest(), p.return_s, "scenario.return_s").hold(p.rest_s)
+    trajectory.move(_rest(sim), p.return_s, "scenario.return_s").hold(p.rest_s)
     if speed_fractions is None:
         speed_fractions = check_speeds(trajectory, sim.robot.servos)
     trajectory.speed_fractions = speed_fractions
@@ -243,17 +277,21 @@ def handshake_trajectory(
 
 
 def wave_trajectory(sim: Simulation, p: WaveParams) -> GestureTrajectory:
-    ik = shared_arm_ik(sim.model)
-    seed = {n: math.radians(v) for n, v in WAVE_SEED_DEG.items()}
+    ik = gesture_ik(sim)
+    seed = _seed(sim, sim.description.wave_seed_rad)
+    side = np.asarray(sim.description.wave_side_axis, dtype=float) * p.side_m
     center = ik.solve(p.center_m, seed, "scenario.center_m")
-    side_a = ik.solve(np.add(p.center_m, (0, p.side_m, 0)), center, "scenario.side_m")
-    side_b = ik.solve(np.add(p.center_m, (0, -p.side_m, 0)), center, "scenario.side_m")
-    trajectory = GestureTrajectory(_rest())
+    # the sides as near as the gesture joints reach: an arm with few of them moves its palm on a
+    # curved surface, off a straight swing by up to a few mm (WAVE_SIDE_TOLERANCE x side_m)
+    tolerance = max(IK_TOLERANCE_M, WAVE_SIDE_TOLERANCE * p.side_m)
+    side_a = ik.solve(np.add(p.center_m, side), center, "scenario.side_m", tolerance)
+    side_b = ik.solve(np.add(p.center_m, -side), center, "scenario.side_m", tolerance)
+    trajectory = GestureTrajectory(_rest(sim))
     trajectory.move(center, p.raise_s, "scenario.raise_s")
     trajectory.mark("wave")
     trajectory.oscillate(side_a, side_b, p.frequency_hz, p.cycles, "scenario.frequency_hz")
     trajectory.mark("wave_end")
-    trajectory.move(_rest(), p.lower_s, "scenario.lower_s").hold(p.rest_s)
+    trajectory.move(_rest(sim), p.lower_s, "scenario.lower_s").hold(p.rest_s)
     trajectory.speed_fractions = check_speeds(trajectory, sim.robot.servos)
     return trajectory
 
@@ -326,12 +364,14 @@ class SettleStop:
         model = robot.model
         actual = model.q_from_dict(robot.joint_positions())
         references = sim._references[0]
+        held = sim.held_stiff
         nominal = np.zeros(model.model.nq)
         for sea in model.seas:
             nominal[model.v_index[sea.motor]] = references.get(sea.name, 0.0)
         for name in model.rigid:
-            nominal[model.v_index[name]] = references.get(name, 0.0)
-        gap = model.frame_position(actual, "palm") - model.frame_position(nominal, "palm")
+            nominal[model.v_index[name]] = references.get(name, held.get(name, 0.0))
+        frame = model.hand_frame
+        gap = model.frame_position(actual, frame) - model.frame_position(nominal, frame)
         return float(np.linalg.norm(gap)) <= RECOVERY_BAND_M
 
 
@@ -390,13 +430,15 @@ def _hand_person(sim, p: HandshakeParams, trajectory):
         grip + p.shake_delay_s, p.shake_duration_s, p.shake_frequency_hz, p.shake_amplitude_m
     )
     tug = pull_profile(
-        grip + p.tug_start_s, p.tug_rise_s, p.tug_hold_s, p.tug_release_s, tuple(p.tug_force_n)
-    )
+        grip + p.tug_start_s, p.tug_rise_s, p.tug_hold_s, p.tug_release_s,
+        person_to_world(sim.description, p.tug_force_n),
+    )  # fmt: skip
     if p.tug_kind == "hand":
         shake, tug = hand_tug(shake, tug, p.grip_stiffness_n_per_m), (lambda t: ZERO)
+    description = sim.description
     return HandCoupling(
-        "palm",
-        (0.0, 0.0, 0.0),
+        description.hand_link,
+        description.palm_m,
         grip,
         grip + p.contact_s,
         p.grasp_s,
@@ -408,15 +450,35 @@ def _hand_person(sim, p: HandshakeParams, trajectory):
     )
 
 
+def person_frame(description) -> np.ndarray:
+    """The person's axes in the world (columns): x towards the person (against the direction
+    they face), z up, y = z x x. The built-in arm's person faces -x: the world's own axes."""
+    towards = -np.asarray(description.person_facing, dtype=float)
+    towards[2] = 0.0
+    towards /= np.linalg.norm(towards)
+    up = np.array([0.0, 0.0, 1.0])
+    return np.column_stack([towards, np.cross(up, towards), up])
+
+
+def person_to_world(description, vector) -> tuple[float, float, float]:
+    """``vector`` given in the person's axes (:func:`person_frame`: a tug's ``tug_force_n``) in
+    world axes."""
+    axes = person_frame(description)
+    if np.array_equal(axes, np.eye(3)):
+        return tuple(float(v) for v in vector)
+    return tuple(float(v) for v in axes @ np.asarray(vector, dtype=float))
+
+
 def _nobody(sim, p, trajectory):
     return None
 
 
 def _hold_person(sim, p: WaveParams, trajectory):
     start = trajectory.marks["wave"] + p.hold_start_s
+    description = sim.description
     return HandCoupling(
-        "forearm_link",
-        FOREARM_GRIP_M,
+        description.forearm_link,
+        description.forearm_grip_m,
         start,
         start + p.hold_duration_s,
         p.grasp_s,
@@ -429,21 +491,21 @@ def _hold_person(sim, p: WaveParams, trajectory):
 def _bump_person(sim, p: WaveParams, trajectory):
     """Aim a lower-arm capsule at where the nominal forearm will be at ``bump_at_s``, moving
     against the wave's direction there."""
-    model = sim.model
+    model, description = sim.model, sim.description
     hit_s = trajectory.marks["wave"] + p.bump_at_s
     refs, vels = trajectory(hit_s)
     positions = {model.servo_joints[n]: v for n, v in refs.items()}
+    positions.update(sim.fixed_positions())
     q = model.q_from_dict(positions)
-    jac = model.frame_jacobian_translation(q, "forearm_link")
-    point = model.frame_position(q, "forearm_link")
-    # the grip point, 0.12 m along the forearm
-    tip = model.frame_position(q, "hand_link")
-    target = point + (tip - point) * (-FOREARM_GRIP_M[2] / float(np.linalg.norm(tip - point)))
+    link = description.forearm_link
+    jac = model.frame_jacobian_translation(q, link)
+    target = model.point_position(q, link, description.forearm_grip_m)  # the grip point
     qd = model.q_from_dict({model.servo_joints[n]: v for n, v in vels.items()})
     arm_velocity = jac @ qd
     speed = float(np.linalg.norm(arm_velocity))
-    # head-on against the forearm's motion; from the front if the forearm is (nearly) still
-    direction = -arm_velocity / speed if speed > 0.05 else np.array([-1.0, 0.0, 0.0])
+    # head-on against the forearm's motion; from the person's side if it is (nearly) still
+    facing = np.asarray(description.person_facing, dtype=float)
+    direction = -arm_velocity / speed if speed > 0.05 else facing / np.linalg.norm(facing)
     approach_s = 0.3
     start = target - direction * (p.bump_speed_m_s * approach_s + 0.06)
     k = p.bump_stiffness_n_per_m
@@ -591,4 +653,5 @@ for name, summary, params, runner, spec in (
         WAVE_BUMP_PFL,
     ),
 ):
-    register(Scenario(name, "arm", summary, params, runner, defaults=ARM_DEFAULTS, pfl=spec))
+    register(Scenario(name, "arm", summary, params, runner, defaults=ARM_DEFAULTS, pfl=spec,
+                      any_robot=True))  # fmt: skip
