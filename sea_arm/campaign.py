@@ -397,7 +397,7 @@ def run_campaign(
     from .runner import build_config
 
     base = build_config(scenario, sets=list(sets))  # validate before any work
-    if fidelity != "exact":
+    if fidelity != "exact" and base.robot == "arm":
         _check_validated(scenario, fidelity, base, vary)
     all_samples = draw_samples(samples, seed, vary, base.population.ranges())
     out = Path(out)
@@ -421,6 +421,28 @@ def run_campaign(
         refuse_link(path, "--out")
     with _lock(out):
         _check_manifest(out, manifest, rows_path)
+        previous = _previous_manifest(out)
+        if "fidelity_check" in previous:  # a resumed campaign keeps the fidelity it chose
+            manifest["fidelity_check"] = previous["fidelity_check"]
+        else:
+            manifest["fidelity_check"] = check_fidelity(scenario, fidelity, user_sets,
+                                                        all_samples, base)  # fmt: skip
+        used = manifest["fidelity_check"]["used"]
+        if used != fidelity:
+            import warnings
+
+            from .errors import FidelityWarning
+
+            gaps = manifest["fidelity_check"]["differences"]
+            first = next(iter(gaps.items()))
+            warnings.warn(
+                f"--fidelity {fidelity} disagrees with exact on this robot ({len(gaps)} of "
+                f"{manifest['fidelity_check']['samples']} seeded samples; #{first[0]}: "
+                f"{'; '.join(first[1])}): the campaign runs at exact",
+                FidelityWarning,
+                stacklevel=2,
+            )
+            sets = FIDELITIES[used] + user_sets
         write_atomic(out / "campaign.json", json.dumps(manifest, indent=2) + "\n")
         repair_rows(rows_path)
         done = read_rows(rows_path)
@@ -448,11 +470,64 @@ def run_campaign(
                 "runs_per_minute": round(60 * len(todo) / elapsed, 1) if todo else None,
                 "backend": backend,
                 "workers": workers,
-                "fidelity": fidelity,
+                "fidelity": used,
+                "fidelity_requested": fidelity,
             }
         )
         write_atomic(out / "summary.json", json.dumps(summary, indent=2) + "\n")
     return summary
+
+
+# the fast-vs-exact tolerances of tests/test_fidelity.py, applied to another robot's handful
+FIDELITY_SERVO_TOL = 0.03  # of the servo's cap
+FIDELITY_DEFLECTION_TOL = 0.03  # relative
+FIDELITY_FORCE_TOL, FIDELITY_FORCE_FLOOR_N = 0.03, 0.2  # relative, or 0.2 N
+FIDELITY_CHECK_SAMPLES = 6  # people of the campaign's own seed and population
+
+
+def fidelity_differences(exact: dict, fast: dict, caps: dict[str, float]) -> list[str]:
+    """Where a fast row leaves an exact row's tolerances (empty: it agrees): the verdict, each
+    servo's peak torque (of its cap), each spring's peak deflection, the peak contact force."""
+    out = []
+    if exact["failures"] != fast["failures"]:
+        out.append(f"verdict {exact['failures']} vs {fast['failures']}")
+    if exact["metrics"] is None or fast["metrics"] is None:
+        return out + ([] if exact["metrics"] is fast["metrics"] else ["an error"])
+    e, f = exact["metrics"], fast["metrics"]
+    for joint, torque in e["peak_servo_torque_nm"].items():
+        gap = abs(f["peak_servo_torque_nm"][joint] - torque) / caps[joint]
+        if gap > FIDELITY_SERVO_TOL:
+            out.append(f"{joint} servo peak {gap:.1%} of its cap apart")
+    for joint, peak in e["peak_spring_deflection_deg"].items():
+        other = f["peak_spring_deflection_deg"][joint]
+        if abs(other - peak) > FIDELITY_DEFLECTION_TOL * abs(peak):
+            out.append(f"{joint} deflection {other:.2f} vs {peak:.2f} deg")
+    force, other = e["peak_contact_force_n"], f["peak_contact_force_n"]
+    if abs(other - force) > max(FIDELITY_FORCE_TOL * force, FIDELITY_FORCE_FLOOR_N):
+        out.append(f"contact force {other:.2f} vs {force:.2f} N")
+    return out
+
+
+def check_fidelity(scenario, fidelity, user_sets, samples_drawn, base: Config) -> dict:
+    """On a robot the fast fidelity was not validated on (any but the built-in arm): run a
+    seeded handful of the campaign's own samples at both fidelities and keep ``fidelity`` only
+    where every pair agrees within the tolerances of tests/test_fidelity.py. Returns the
+    outcome for the manifest (``used``: the fidelity the campaign runs at)."""
+    if fidelity == "exact" or base.robot == "arm":
+        return {"requested": fidelity, "used": fidelity, "checked": False}
+    caps = {name: servo.max_torque_nm for name, servo in base.servos.items()}
+    handful = samples_drawn[:FIDELITY_CHECK_SAMPLES]
+    exact_sets = tuple(user_sets)
+    fast_sets = FIDELITIES[fidelity] + tuple(user_sets)
+    differences = {}
+    for sample in handful:
+        found = fidelity_differences(run_sample(scenario, exact_sets, sample),
+                                     run_sample(scenario, fast_sets, sample), caps)  # fmt: skip
+        if found:
+            differences[str(sample.index)] = found
+    used = "exact" if differences else fidelity
+    return {"requested": fidelity, "used": used, "checked": True, "samples": len(handful),
+            "differences": differences}  # fmt: skip
 
 
 def _check_validated(scenario: str, fidelity: str, base: Config, vary) -> None:
@@ -505,6 +580,13 @@ def _lock(out: Path):
     finally:
         _PARENT_FDS.discard(fd)
         os.close(fd)
+
+
+def _previous_manifest(out: Path) -> dict:
+    try:
+        return json.loads((out / "campaign.json").read_text())
+    except (OSError, ValueError):
+        return {}
 
 
 def _check_manifest(out: Path, manifest: dict, rows_path: Path) -> None:

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from . import scenarios
 from .errors import ConfigError, SeaArmError
-from .outputs import can_create_in, check_out_folder
+from .outputs import can_create_in, check_out_folder, refuse_link
 
 DEFAULT_RUNS = Path("runs")
 
@@ -505,7 +505,7 @@ def cmd_keys(args) -> int:
     from .keys import table
     from .runner import build_config
 
-    rows = table(build_config(args.scenario))
+    rows = table(build_config(args.scenario, args.config, args.set or []))
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
@@ -516,6 +516,54 @@ def cmd_keys(args) -> int:
         default = json.dumps(r["default"])
         print(f"{r['key']:{width}s}  {default:>22s}  {r['unit'] or '-':10s} {r['range']:22s} "
               f"{r['what']}" + (f" [{r['source']}]" if r["source"] else ""))  # fmt: skip
+    return 0
+
+
+def cmd_robot_init(args) -> int:
+    from .robot_init import init_robot
+
+    if args.seed < 0:
+        raise ConfigError("--seed", args.seed, "an integer >= 0")
+    out = Path(args.out)
+    refuse_link(out, "--out")
+    stages = []
+
+    def progress(stage: str) -> None:
+        if stage not in stages:
+            stages.append(stage)
+            print(f"robot init: {stage} ...", file=sys.stderr, flush=True)
+
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        found = init_robot(args.urdf, args.hand, out, args.sea, tuple(args.palm_m),
+                           args.height, args.seed, progress)  # fmt: skip
+    for line in found["warnings"]:
+        print(f"warning: {line}")
+    unique = {str(item.message): item for item in caught}  # each gesture check says it again
+    _print_warnings(list(unique.values()))
+    print(f"wrote {out}: SEAs {', '.join(found['joints'])} move the gestures; handshake at "
+          f"{found['handshake_target_m']} m, wave at {found['wave_center_m']} m, physics "
+          f"{found['physics_rate_hz']:g} Hz")  # fmt: skip
+    print(f"next: sea-arm run handshake-tug --set robot={shlex.quote(str(out))}")
+    return 0
+
+
+def cmd_robot_show(args) -> int:
+    from .description import load
+
+    d = load(args.robot)
+    print(f"robot {d.name}: {d.urdf}")
+    print(f"  SEAs: {', '.join(d.spring_tables) or 'none'}; servos: "
+          + ", ".join(f"{n} ({m})" for n, m in d.servo_models.items()))  # fmt: skip
+    if d.has_hand:
+        print(f"  hand: {d.hand_link} at {list(d.palm_m)} m ({d.hand_frame}); forearm grip "
+              f"{d.forearm_link} at {list(d.forearm_grip_m)} m")  # fmt: skip
+        print(f"  gestures move: {', '.join(d.gesture_joints) or 'every servo joint'}")
+        print(f"  handshake target {d.handshake_target_m} m; wave {d.wave_center_m} m")
+    for key, source in d.sources.items():
+        print(f"  [{key}] {source}")
     return 0
 
 
@@ -572,7 +620,11 @@ def cmd_validate(args) -> int:
         raise ConfigError("--seed", args.seed, "an integer >= 0")
     if not 500.0 <= args.rate_hz <= 20000.0:
         raise ConfigError("--rate-hz", args.rate_hz, "within 500-20000 Hz")
-    results = run_validation(args.seed, args.poses, args.rate_hz)
+    if args.robot:
+        from .description import load as load_description
+
+        load_description(args.robot).require_hand("validate --robot")
+    results = run_validation(args.seed, args.poses, args.rate_hz, args.robot or "")
     if args.json:
         print(json.dumps(results, indent=2))
     else:
@@ -1066,7 +1118,34 @@ def build_parser() -> argparse.ArgumentParser:
     keys.add_argument("scenario", nargs="?", default="handshake", choices=names,
                       metavar="SCENARIO", help=scenario_help + " (default: handshake)")  # fmt: skip
     keys.add_argument("--json", action="store_true", help="print the table as JSON")
+    keys.add_argument("--config", help="TOML file laid over the defaults (its robot's joints)")
+    keys.add_argument("--set", action="append", metavar="KEY=VALUE",
+                      help="e.g. --set robot=my.robot.toml: the keys of that robot's joints")  # fmt: skip
     keys.set_defaults(func=cmd_keys)
+
+    robot = sub.add_parser("robot", help="robot descriptions: scaffold one from a seaified "
+                           "URDF, or show one")  # fmt: skip
+    robot_sub = robot.add_subparsers(dest="robot_command", metavar="COMMAND", required=True)
+    init = robot_sub.add_parser(
+        "init",
+        help="scaffold ROBOT.toml from a seaified URDF: chain, handshake and wave poses, person, "
+        "forearm grip, physics rate (about 10-60 s)",
+    )
+    init.add_argument("urdf", metavar="URDF", help="a URDF with SEAs (from seaify)")
+    init.add_argument("--sea", metavar="SEA_TOML",
+                      help="its springs and servos (default: URDF's .sea.toml)")  # fmt: skip
+    init.add_argument("--hand", required=True, metavar="LINK", help="the link a person grips")
+    init.add_argument("--palm-m", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+                      metavar=("X", "Y", "Z"),
+                      help="the palm point in the hand link's frame [m] (default 0 0 0)")  # fmt: skip
+    init.add_argument("--height", type=float, metavar="M",
+                      help="the handshake height [m] (default: inferred)")  # fmt: skip
+    init.add_argument("--seed", type=int, default=0, help="seed of the sampled poses (default 0)")
+    init.add_argument("--out", required=True, metavar="ROBOT.toml", help="the file to write")
+    init.set_defaults(func=cmd_robot_init)
+    show = robot_sub.add_parser("show", help="a robot description: its joints and defaults")
+    show.add_argument("robot", metavar="ROBOT", help="arm, bench, rig or a robot.toml path")
+    show.set_defaults(func=cmd_robot_show)
 
     run = sub.add_parser("run", help="run one scenario")
     run.add_argument("scenario", choices=names, metavar="SCENARIO", help=scenario_help)
@@ -1213,6 +1292,9 @@ def build_parser() -> argparse.ArgumentParser:
     val.add_argument(
         "--rate-hz", type=float, default=2000.0, help="PyBullet physics rate of the checks [Hz]"
     )
+    val.add_argument("--robot", metavar="ROBOT",
+                     help="a robot description (robot.toml) to check instead of the built-in "
+                     "bench and arm")  # fmt: skip
     val.set_defaults(func=cmd_validate)
 
     bench = sub.add_parser("bench", help="inner-loop benchmark on the arm at 1 kHz")

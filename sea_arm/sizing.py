@@ -1,8 +1,9 @@
 """The design check: can each SEA's servo and spring hold its link anywhere in the arm's range?
 
 For every SEA ``J`` the check samples the joint's own range on a grid and every other movable
-joint uniformly within its limits (springs undeflected), and evaluates with Pinocchio, at each
-pose :math:`q`:
+joint uniformly within its limits (springs undeflected), refines the largest gravity load by a
+local search from the worst samples (:func:`refine_worst`: the reported maximum and its pose are
+the true ones, not the best sample's), and evaluates with Pinocchio, at each pose :math:`q`:
 
 - the gravity load on the joint, :math:`|g_J(q)|` [N m], against the servo's torque cap
   :math:`T_{max}` and the spring's design torque :math:`0.7\\,T_{max}` (the paper's safety
@@ -172,6 +173,61 @@ def _poses(model: RobotModel, sea, other_poses: int, rng: np.random.Generator) -
     return poses
 
 
+REFINE_OTHER_POSES = 4  # per own-range grid point: the others at home, and these fixed draws
+REFINE_SEED = 20260101  # the local search's own starts do not depend on the check's seed
+
+
+def refine_worst(model: RobotModel, sea, v: int, poses: np.ndarray, loads: np.ndarray):
+    """The pose of largest gravity load on dof ``v`` and that load [N m]: a bounded local search
+    (L-BFGS-B on |g_v(q)| with Pinocchio's analytic gravity derivatives; springs held at 0,
+    joints within their limits) from fixed starts: the joint's own range on the check's grid,
+    the other joints at home (0, or the nearest limit) and at :data:`REFINE_OTHER_POSES` draws
+    of a fixed seed. The best sample alone is a few percent low and moves with the seed; the
+    refined maximum and its pose do not (where several poses share the maximum, the first start's
+    is reported). A sample above the refined value (a maximum the starts missed) wins."""
+    from scipy.optimize import minimize
+
+    pin_model, data = model.model, model.data
+    springs = {model.v_index[s.spring] for s in model.seas}
+    free = [k for k in range(pin_model.nv) if k not in springs]
+    lower, upper = pin_model.lowerPositionLimit, pin_model.upperPositionLimit
+    bounds = [(max(lower[k], -np.pi) if abs(lower[k]) < 1e5 else -np.pi,
+               min(upper[k], np.pi) if abs(upper[k]) < 1e5 else np.pi) for k in free]  # fmt: skip
+    home = np.clip(np.zeros(pin_model.nq), lower, upper)
+    home = np.where(np.abs(home) < 1e5, home, 0.0)
+    others = [home] + list(model.sample_configurations(
+        REFINE_OTHER_POSES, np.random.default_rng(REFINE_SEED)))  # fmt: skip
+    own = model.v_index[sea.motor]
+    grid = np.linspace(*model.position_limits[sea.motor], OWN_RANGE_POINTS)
+    grid = np.clip(grid, -np.pi, np.pi)
+
+    def cost(x, base):
+        q = base.copy()
+        q[free] = x
+        g = float(pin.computeGeneralizedGravity(pin_model, data, q)[v])
+        dg = pin.computeGeneralizedGravityDerivatives(pin_model, data, q)[v, free]
+        sign = 1.0 if g >= 0 else -1.0
+        return -sign * g, -sign * np.asarray(dg)
+
+    candidates = []
+    for other in others:
+        for angle in grid:
+            base = np.array(other, dtype=float)
+            base[list(springs)] = 0.0
+            base[own] = angle
+            result = minimize(cost, base[free], args=(base,), jac=True, method="L-BFGS-B",
+                              bounds=bounds)  # fmt: skip
+            q = base.copy()
+            q[free] = result.x
+            candidates.append((float(-result.fun), q))
+    best = max(value for value, _ in candidates)
+    value, q = next(c for c in candidates if c[0] >= best - 1e-9 * max(1.0, best))
+    sampled = int(np.argmax(loads))
+    if loads[sampled] > value:
+        return poses[sampled].copy(), float(loads[sampled])
+    return q, value
+
+
 def _check_joint(model, sea, servo_cfg, spring_cfg, other_poses, rng) -> JointCheck:
     spring = SpringModel.from_config(spring_cfg)
     lower, upper = model.position_limits[sea.motor]
@@ -186,8 +242,10 @@ def _check_joint(model, sea, servo_cfg, spring_cfg, other_poses, rng) -> JointCh
         stiffness.append(float(pin.computeGeneralizedGravityDerivatives(pin_model, data, q)[v, v]))
         inertia.append(float(pin.crba(pin_model, data, q)[v, v]))
     loads = np.abs(np.array(loads))
-    worst = int(np.argmax(loads))
-    load_max = float(loads[worst])
+    worst_pose, load_max = refine_worst(model, sea, v, poses, loads)
+    poses = np.vstack([poses, worst_pose])
+    loads = np.append(loads, load_max)
+    worst = len(poses) - 1
     series = 1.0 / (1.0 / spring.stiffness_nm_per_rad + 1.0 / servo.stiffness_nm_per_rad)
     motors = {s.motor: s.name for s in model.seas}  # the pose by arm angle: SEA names
     springs = {s.spring for s in model.seas}

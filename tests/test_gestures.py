@@ -111,18 +111,16 @@ def test_too_fast_wave_is_refused(capsys):
 def test_the_shared_ik_solver_answers_as_a_fresh_one():
     """One placo solver per URDF (placo never frees one): a solve after others is bit-identical
     to a fresh solver's."""
-    import math
-
     from sea_arm.gestures import ArmIK, shared_arm_ik
     from sea_arm.model import RobotModel
     from sea_arm.presets import ROBOTS
-    from sea_arm.scenarios.social import HANDSHAKE_SEED, WAVE_SEED_DEG
 
-    model = RobotModel(ROBOTS["arm"].urdf)
+    arm = ROBOTS["arm"]
+    HANDSHAKE_SEED, wave_seed = arm.handshake_seed_rad, arm.wave_seed_rad
+    model = RobotModel(arm.urdf)
     shared = shared_arm_ik(model)
-    assert shared_arm_ik(RobotModel(ROBOTS["arm"].urdf)) is shared
+    assert shared_arm_ik(RobotModel(arm.urdf)) is shared
     handshake, wave = build_config("handshake").scenario, build_config("wave").scenario
-    wave_seed = {name: math.radians(v) for name, v in WAVE_SEED_DEG.items()}
     shared.solve(wave.center_m, wave_seed)  # history the next solve must not depend on
     assert shared.solve(handshake.target_m, HANDSHAKE_SEED) == ArmIK(model).solve(
         handshake.target_m, HANDSHAKE_SEED

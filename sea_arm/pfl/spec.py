@@ -23,12 +23,15 @@ class PflSpec:
         speed_scaled: ``(scenario params, scale) -> {key: value}`` of ``scenario.*`` keys that
             run the robot's gesture with every speed x ``scale`` (durations / scale,
             frequencies x scale); the person's own timing is kept. None: no time scale.
+        gesture: ``handshake`` or ``wave``: a robot description's ``[regions]`` entry of that
+            name replaces ``regions`` (the regions that robot's gesture can meet).
     """
 
     regions: tuple[str, ...]
     contact_region: str | None = None
     contact_transient: bool = False
     speed_scaled: Callable[[Any, float], dict[str, float]] | None = None
+    gesture: str = ""
 
     def __post_init__(self):
         for name in (*self.regions, *([self.contact_region] if self.contact_region else [])):

@@ -202,11 +202,22 @@ def _wave_slowed(p: WaveParams, scale: float) -> dict[str, float]:
 
 HANDSHAKE_REGIONS = ("hand", "lower_arm")
 WAVE_REGIONS = ("hand", "lower_arm", "upper_arm", "chest")
-HANDSHAKE_PFL = PflSpec(HANDSHAKE_REGIONS, "hand", False, _handshake_slowed)  # the grip
-HANDSHAKE_NOMINAL_PFL = PflSpec(HANDSHAKE_REGIONS, None, False, _handshake_slowed)
-WAVE_PFL = PflSpec(WAVE_REGIONS, None, False, _wave_slowed)
-WAVE_HOLD_PFL = PflSpec(WAVE_REGIONS, "lower_arm", False, _wave_slowed)  # a held forearm
-WAVE_BUMP_PFL = PflSpec(WAVE_REGIONS, "lower_arm", True, _wave_slowed)  # an impact
+# the built-in arm's regions; a robot description's [regions] replace them (pfl_spec)
+HANDSHAKE_PFL = PflSpec(HANDSHAKE_REGIONS, "hand", False, _handshake_slowed, "handshake")  # grip
+HANDSHAKE_NOMINAL_PFL = PflSpec(HANDSHAKE_REGIONS, None, False, _handshake_slowed, "handshake")
+WAVE_PFL = PflSpec(WAVE_REGIONS, None, False, _wave_slowed, "wave")
+WAVE_HOLD_PFL = PflSpec(WAVE_REGIONS, "lower_arm", False, _wave_slowed, "wave")  # a held forearm
+WAVE_BUMP_PFL = PflSpec(WAVE_REGIONS, "lower_arm", True, _wave_slowed, "wave")  # an impact
+
+
+def pfl_spec(spec: PflSpec, description) -> PflSpec:
+    """``spec`` with the body regions ``description`` says its gesture can meet."""
+    regions = description.regions.get(spec.gesture)
+    if not regions or tuple(regions) == spec.regions:
+        return spec
+    import dataclasses
+
+    return dataclasses.replace(spec, regions=tuple(regions))
 
 
 def _rest(sim: Simulation) -> dict[str, float]:
@@ -412,6 +423,7 @@ def finish(sim: Simulation, trajectory, recorder, region, grip_key=None, pfl=Non
     robot = sim.robot
     figures = {"safety": lambda: _figure(log, robot, metrics, config)}
     if pfl is not None:
+        pfl = pfl_spec(pfl, sim.description)
         table, speeds = pfl_metrics(log, sim.model, config, pfl, metrics["peak_contact_force_n"])
         metrics["pfl"] = table
 

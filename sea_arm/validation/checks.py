@@ -29,7 +29,8 @@ import numpy as np
 import pybullet as pb
 
 from ..config import default_config, merge
-from ..presets import DYNAMIXEL, ROBOTS
+from ..description import load as load_description
+from ..presets import DYNAMIXEL
 from ..simulation import AxisTorque, Simulation
 from .mujoco_model import REFERENCE_TIMESTEP_S, MujocoArm
 
@@ -49,6 +50,7 @@ ARM_POSES_DEG = {  # zero pose, the handshake pose, reaching forward
     "reach": {"shoulder_pitch": 90.0, "elbow": 45.0},
 }
 HOLD_FORCE_NM = 1.0e3
+IMPULSE_SPEED_RAD_S = 10.0  # the largest one-step speed of the mass-matrix impulses
 # PyBullet's semi-implicit Euler raises a 10.9 Hz mode's frequency by 0.94 % at 1 kHz and 0.45 %
 # at 2 kHz (its analysis, confirmed here): the model checks run at 2 kHz so that the integrator's
 # own error stays well inside the 1 % bounds; `--rate-hz 1000` shows the production rate.
@@ -117,6 +119,18 @@ def _random_pose(model, rng: np.random.Generator) -> dict[str, float]:
     return pose
 
 
+def _zero_pose(model) -> dict[str, float]:
+    """Every joint at 0, but one whose limit is at 0 (or past it) a twentieth of its range
+    inside: a joint on its limit cannot answer an impulse both ways."""
+    pose = {}
+    for name in model.dof_names:
+        lower, upper = model.position_limits[name]
+        margin = 0.05 * (upper - lower)
+        pose[name] = 0.0 if lower < 0.0 < upper else float(np.clip(0.0, lower + margin,
+                                                                   upper - margin))  # fmt: skip
+    return pose
+
+
 def _set_positions(sim: Simulation, positions: dict[str, float]) -> None:
     robot = sim.robot
     for name, value in positions.items():
@@ -132,7 +146,7 @@ def _set_positions(sim: Simulation, positions: dict[str, float]) -> None:
 
 def _reference(robot: str, sim: Simulation) -> MujocoArm:
     """MuJoCo's model of ``robot`` with each servo's armature and each spring's stiffness."""
-    ref = MujocoArm(ROBOTS[robot].urdf, sim.config.physics.gravity_m_per_s2)
+    ref = MujocoArm(load_description(robot).urdf, sim.config.physics.gravity_m_per_s2)
     model = sim.model
     for name in sim.robot.servo_names:
         model_name = sim.config.servos[name].model
@@ -159,10 +173,21 @@ def _hold_servo(ref: MujocoArm, sim: Simulation, name: str) -> None:
 # --- checks ----------------------------------------------------------------------------------
 
 
-def gravity_checks(seed: int, poses: int, rate_hz: float) -> list[Check]:
+def _free_held(sim: Simulation) -> None:
+    """Release the joints the world holds stiff (a robot description's joints without a servo):
+    the engines are compared on the free chain."""
+    if sim.held_stiff:
+        indices = sim.robot.joint_map.indices(list(sim.held_stiff))
+        pb.setJointMotorControlArray(sim.body_id, indices, pb.VELOCITY_CONTROL,
+                                     forces=[0.0] * len(indices),
+                                     physicsClientId=sim.client_id)  # fmt: skip
+
+
+def gravity_checks(seed: int, poses: int, rate_hz: float, robots=("bench", "arm")) -> list[Check]:
     checks = []
-    for robot in ("bench", "arm"):
+    for robot in robots:
         with Simulation(_ideal_config(robot, rate_hz)) as sim:
+            _free_held(sim)
             ref = _reference(robot, sim)
             rng = np.random.default_rng([seed, 1])
             movable = sim.robot.joint_map.movable
@@ -183,8 +208,9 @@ def gravity_checks(seed: int, poses: int, rate_hz: float) -> list[Check]:
                 worst = max(
                     worst, max(abs(ours[n] - t) for n, t in zip(names, theirs, strict=True))
                 )
+            name = load_description(robot).name
             checks.append(
-                Check(f"{robot} gravity torques, {poses} poses", worst, GRAVITY_BOUND_NM, "N m")
+                Check(f"{name} gravity torques, {poses} poses", worst, GRAVITY_BOUND_NM, "N m")
             )
     return checks
 
@@ -196,35 +222,45 @@ def measured_mass_matrix(sim: Simulation, positions: dict[str, float]) -> np.nda
     indices = sim.robot.joint_map.indices(names)
     cid, body, dt = sim.client_id, sim.body_id, sim.dt
     inverse = np.zeros((len(names), len(names)))
+    # 1 N m, or less on a light joint: its one-step speed stays under IMPULSE_SPEED_RAD_S, far
+    # below PyBullet's joint speed clamp (100 rad/s)
+    diagonal = np.diag(sim.model.mass_matrix(sim.model.q_from_dict(positions)))
     for j in range(len(names)):
         _set_positions(sim, positions)
         forces = [0.0] * len(names)
-        forces[j] = 1.0
+        forces[j] = min(1.0, IMPULSE_SPEED_RAD_S * float(diagonal[j]) / dt)
         pb.setJointMotorControlArray(
             body, indices, pb.TORQUE_CONTROL, forces=forces, physicsClientId=cid
         )
         pb.stepSimulation(physicsClientId=cid)
         states = pb.getJointStates(body, indices, physicsClientId=cid)
-        inverse[:, j] = [state[1] / dt for state in states]
+        inverse[:, j] = [state[1] / dt / forces[j] for state in states]
     return np.linalg.inv(inverse)
 
 
-def mass_matrix_check(seed: int, poses: int, rate_hz: float) -> tuple[Check, float]:
-    with Simulation(_ideal_config("arm", rate_hz)) as sim:
-        ref = _reference("arm", sim)
+def mass_matrix_check(
+    seed: int, poses: int, rate_hz: float, robot: str = "arm"
+) -> tuple[Check, float]:
+    with Simulation(_ideal_config(robot, rate_hz)) as sim:
+        _free_held(sim)
+        ref = _reference(robot, sim)
         pb.setGravity(0.0, 0.0, 0.0, physicsClientId=sim.client_id)
         rng = np.random.default_rng([seed, 2])
         names = sim.model.dof_names
         worst = 0.0
-        samples = [dict.fromkeys(names, 0.0)] + [_random_pose(sim.model, rng) for _ in range(poses)]
+        samples = [_zero_pose(sim.model)] + [_random_pose(sim.model, rng) for _ in range(poses)]
         for pose in samples:
             ours = measured_mass_matrix(sim, pose)
             ref.set_state(pose)
             theirs = ref.mass_matrix(names)
             scale = np.sqrt(np.outer(np.diag(theirs), np.diag(theirs)))
             worst = max(worst, float((np.abs(ours - theirs) / scale).max()))
+    label = load_description(robot).name
     check = Check(
-        f"arm mass matrix, {len(samples)} poses, max relative error", worst, MASS_MATRIX_BOUND, "-"
+        f"{label} mass matrix, {len(samples)} poses, max relative error",
+        worst,
+        MASS_MATRIX_BOUND,
+        "-",
     )
     return check, worst
 
@@ -310,13 +346,16 @@ def bench_checks(rate_hz: float) -> list[Check]:
     return checks
 
 
-def _arm_spring_response(pose_deg: dict[str, float], duration_s: float, rate_hz: float):
+def _arm_spring_response(
+    pose_deg: dict[str, float], duration_s: float, rate_hz: float, robot: str = "arm"
+):
     """Both springs' free oscillation at a pose, every servo joint held by an enormous
     armature in both engines (a lock that is exact in each: a PyBullet position lock is a
     solver constraint that yields by tenths of a degree on this chain). Each spring is released
     2 deg from its gravity equilibrium; returns the sum of the spring deflections [rad] (both
     modes show in it) in sea-arm's simulation and in MuJoCo, and the sample period [s]."""
-    with Simulation(_ideal_config("arm", rate_hz)) as sim:
+    description = robot
+    with Simulation(_ideal_config(description, rate_hz)) as sim:
         robot, model = sim.robot, sim.model
         sim.reset({n: math.radians(v) for n, v in pose_deg.items()})
         robot.armature.set_inertias([LOCKED_INERTIA_KG_M2] * len(robot.servo_names))
@@ -324,7 +363,7 @@ def _arm_spring_response(pose_deg: dict[str, float], duration_s: float, rate_hz:
         for sea in model.seas:
             start[sea.spring] += ARM_RELEASE_RAD
         _set_positions(sim, start)
-        ref = _reference("arm", sim)
+        ref = _reference(description, sim)
         springs = [
             (robot.joint_map.joint_index[s.spring], robot.springs[s.name]) for s in model.seas
         ]
@@ -343,7 +382,8 @@ def _arm_spring_response(pose_deg: dict[str, float], duration_s: float, rate_hz:
             )
             pb.stepSimulation(physicsClientId=cid)
         dt = sim.dt
-        held = [model.servo_joints[n] for n in robot.servo_names]
+        # the servo joints locked by armature; the joints held stiff (no servo) locked in MuJoCo too
+        held = [model.servo_joints[n] for n in robot.servo_names] + list(sim.held_stiff)
         spring_names = [s.spring for s in model.seas]
     for name in held:
         ref.set_armature(name, LOCKED_INERTIA_KG_M2)
@@ -369,13 +409,28 @@ def modal_fit_all(series: np.ndarray, dt_s: float, order: int) -> list[tuple[flo
     return sorted(modes)
 
 
-def arm_spring_checks(rate_hz: float) -> list[Check]:
-    """The arm's two spring modes (the shoulder's, lower, and the elbow's) at three poses."""
+def _description_poses(robot: str) -> dict[str, dict[str, float]]:
+    """A description's rest and handshake poses [deg] by servo name (the SEAs' seeds)."""
+    description = load_description(robot)
+    rest = {n: math.degrees(v) for n, v in description.rest_rad.items()}
+    seed = {n: math.degrees(v) for n, v in description.handshake_seed_rad.items()}
+    return {"rest": rest, "handshake": {**rest, **seed}}
+
+
+def arm_spring_checks(rate_hz: float, robot: str = "arm") -> list[Check]:
+    """Every spring mode of ``robot`` (the arm's: the shoulder's, lower, and the elbow's) at
+    three poses (a robot description's: its rest and handshake poses), every servo held."""
     checks = []
-    for label, pose in ARM_POSES_DEG.items():
-        ours, theirs, dt = _arm_spring_response(pose, 2.0, rate_hz)
-        mine, ref = modal_fit_all(ours, dt, 4), modal_fit_all(theirs, dt, 4)
-        if len(mine) != 2 or len(ref) != 2:
+    poses = ARM_POSES_DEG if robot == "arm" else _description_poses(robot)
+    with Simulation(_ideal_config(robot, rate_hz)) as sim:
+        seas = [s.name for s in sim.model.seas]
+        servos = set(sim.robot.servo_names)
+    for label, pose in poses.items():
+        pose = {n: v for n, v in pose.items() if n in servos}
+        ours, theirs, dt = _arm_spring_response(pose, 2.0, rate_hz, robot)
+        order = 2 * len(seas)
+        mine, ref = modal_fit_all(ours, dt, order), modal_fit_all(theirs, dt, order)
+        if len(mine) != len(seas) or len(ref) != len(seas):
             checks.append(
                 Check(
                     f"arm spring modes at the {label} pose: {len(mine)} vs "
@@ -386,7 +441,8 @@ def arm_spring_checks(rate_hz: float) -> list[Check]:
                 )
             )
             continue
-        for sea, (f_o, z_o), (f_r, z_r) in zip(("shoulder_pitch", "elbow"), mine, ref, strict=True):
+        # the modes by frequency; the arm's: the shoulder's, then the elbow's
+        for sea, (f_o, z_o), (f_r, z_r) in zip(seas, mine, ref, strict=True):
             checks.append(
                 Check(
                     f"{sea} spring mode at the {label} pose: f_n {f_o:.3f} vs {f_r:.3f} Hz",
@@ -406,13 +462,23 @@ def arm_spring_checks(rate_hz: float) -> list[Check]:
     return checks
 
 
-def run_validation(seed: int = 0, poses: int = 20, rate_hz: float = VALIDATION_RATE_HZ) -> dict:
-    """Every check; ``{"checks": [...], "mass_matrix_max_rel_error": ..., "passed": ...}``."""
-    checks = gravity_checks(seed, poses, rate_hz)
-    mass, worst = mass_matrix_check(seed, poses, rate_hz)
-    checks.append(mass)
-    checks += bench_checks(rate_hz)
-    checks += arm_spring_checks(rate_hz)
+def run_validation(
+    seed: int = 0, poses: int = 20, rate_hz: float = VALIDATION_RATE_HZ, robot: str = ""
+) -> dict:
+    """Every check; ``{"checks": [...], "mass_matrix_max_rel_error": ..., "passed": ...}``.
+    ``robot``: a robot description to check instead of the built-in bench and arm (its gravity,
+    mass matrix and spring modes)."""
+    if robot and robot != "arm":
+        checks = gravity_checks(seed, poses, rate_hz, (robot,))
+        mass, worst = mass_matrix_check(seed, poses, rate_hz, robot)
+        checks.append(mass)
+        checks += arm_spring_checks(rate_hz, robot)
+    else:
+        checks = gravity_checks(seed, poses, rate_hz)
+        mass, worst = mass_matrix_check(seed, poses, rate_hz)
+        checks.append(mass)
+        checks += bench_checks(rate_hz)
+        checks += arm_spring_checks(rate_hz)
     return {
         "checks": [c.as_dict() for c in checks],
         "mass_matrix_max_rel_error": worst,
@@ -420,4 +486,5 @@ def run_validation(seed: int = 0, poses: int = 20, rate_hz: float = VALIDATION_R
         "seed": seed,
         "poses": poses,
         "physics_rate_hz": rate_hz,
+        "robot": robot or "arm and bench",
     }

@@ -50,9 +50,9 @@ class MujocoArm:
         robot = ET.parse(urdf_path).getroot()
         for material in robot.findall("material"):
             robot.remove(material)
-        for link in robot.iter("link"):
-            for visual in link.findall("visual"):
-                link.remove(visual)
+        for link in robot.iter("link"):  # contacts are off: no geometry is needed (meshes)
+            for element in link.findall("visual") + link.findall("collision"):
+                link.remove(element)
         extension = ET.Element("mujoco")
         ET.SubElement(extension, "compiler", COMPILER)
         robot.insert(0, extension)
