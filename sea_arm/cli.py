@@ -1119,8 +1119,12 @@ def build_parser() -> argparse.ArgumentParser:
                       metavar="SCENARIO", help=scenario_help + " (default: handshake)")  # fmt: skip
     keys.add_argument("--json", action="store_true", help="print the table as JSON")
     keys.add_argument("--config", help="TOML file laid over the defaults (its robot's joints)")
-    keys.add_argument("--set", action="append", metavar="KEY=VALUE",
-                      help="e.g. --set robot=my.robot.toml: the keys of that robot's joints")  # fmt: skip
+    keys.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="e.g. --set robot=my.robot.toml: the keys of that robot's joints",
+    )
     keys.set_defaults(func=cmd_keys)
 
     robot = sub.add_parser("robot", help="robot descriptions: scaffold one from a seaified "
@@ -1135,9 +1139,14 @@ def build_parser() -> argparse.ArgumentParser:
     init.add_argument("--sea", metavar="SEA_TOML",
                       help="its springs and servos (default: URDF's .sea.toml)")  # fmt: skip
     init.add_argument("--hand", required=True, metavar="LINK", help="the link a person grips")
-    init.add_argument("--palm-m", type=float, nargs=3, default=(0.0, 0.0, 0.0),
-                      metavar=("X", "Y", "Z"),
-                      help="the palm point in the hand link's frame [m] (default 0 0 0)")  # fmt: skip
+    init.add_argument(
+        "--palm-m",
+        type=float,
+        nargs=3,
+        default=(0.0, 0.0, 0.0),
+        metavar=("X", "Y", "Z"),
+        help="the palm point in the hand link's frame [m] (default 0 0 0)",
+    )
     init.add_argument("--height", type=float, metavar="M",
                       help="the handshake height [m] (default: inferred)")  # fmt: skip
     init.add_argument("--seed", type=int, default=0, help="seed of the sampled poses (default 0)")

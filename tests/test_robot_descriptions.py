@@ -178,8 +178,9 @@ def test_robot_init_refuses_in_one_line(tmp_path, humanoid):
     _quiet(seaify, plain, {"r_sho_pitch": "mx64-eq1"}, tmp_path / "one.urdf")
     with pytest.raises(ConfigError, match="chain with an SEA"):
         init_robot(tmp_path / "one.urdf", "torso", tmp_path / "x.robot.toml")
-    done = subprocess.run([*SEA_ARM, "robot", "init", str(urdf), "--hand", "nope", "--out",
-                           str(tmp_path / "y.robot.toml")], capture_output=True, text=True)  # fmt: skip
+    command = [*SEA_ARM, "robot", "init", str(urdf), "--hand", "nope"]
+    command += ["--out", str(tmp_path / "y.robot.toml")]
+    done = subprocess.run(command, capture_output=True, text=True)
     assert done.returncode == 2 and done.stderr.count("\n") == 1 and "Traceback" not in done.stderr
     assert not (tmp_path / "x.robot.toml").exists()
 

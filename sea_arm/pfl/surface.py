@@ -6,11 +6,11 @@ is represented by the outer points of its shapes: a box's 8 corners, a cylinder'
 (``RIM_POINTS`` each), a sphere's 6 poles and 8 diagonals, a mesh the 8 corners of its
 vertices' bounding box in its own frame (a box that encloses the mesh: its corners are at
 least as fast as any point of the mesh, so a mesh link is judged conservatively). A rigid
-body's point velocity is an affine function of the point, so its speed is convex in the point and its largest value over a
-convex shape is reached at an extreme point: the corners and rims bound the speed of every
-point of the link (a rim's 12 samples miss its exact maximum by at most 3.4 % of
-:math:`r|\\omega|`). Links without a collision shape (the shoulder bracket and the servo
-bodies near the shoulder axes) are left out; so is the fixed torso.
+body's point velocity is an affine function of the point, so its speed is convex in the point
+and its largest value over a convex shape is reached at an extreme point: the corners and rims
+bound the speed of every point of the link (a rim's 12 samples miss its exact maximum by at
+most 3.4 % of :math:`r|\\omega|`). Links without a collision shape (the shoulder bracket and
+the servo bodies near the shoulder axes) are left out; so is the fixed torso.
 """
 
 from __future__ import annotations
