@@ -885,11 +885,33 @@ def summarise(rows: dict[int, dict], scenario, sets, out: Path, seed, samples) -
                 "replay": command,
             }
         )
+    by_joint = {}  # the population's extremes per joint, named as the robot names them
+    from .runner import build_config
+
+    base = build_config(scenario, sets=list(sets))  # the nominal caps and design deflections
+    caps = {name: servo.max_torque_nm for name, servo in base.servos.items()}
+    designs = {name: spring.design_deflection_deg for name, spring in base.springs.items()}
+    for row in finished:
+        m = row["metrics"]
+        for joint, torque in m["peak_servo_torque_nm"].items():
+            entry = by_joint.setdefault(joint, {"peak_servo_load": 0.0, "overloads": 0})
+            if caps.get(joint):
+                entry["peak_servo_load"] = max(entry["peak_servo_load"], torque / caps[joint])
+            entry["overloads"] += bool(m["servo_overload"].get(joint))
+        for joint, deflection in m["peak_spring_deflection_deg"].items():
+            entry = by_joint.setdefault(joint, {"peak_servo_load": 0.0, "overloads": 0})
+            design = designs.get(joint)
+            entry["peak_deflection_deg"] = max(entry.get("peak_deflection_deg", 0.0), deflection)
+            entry["design_deflection_deg"] = design
+            entry["past_design"] = entry.get("past_design", 0) + bool(
+                design is not None and deflection > design
+            )
     summary = {
         "scenario": scenario,
         "seed": seed,
         "samples": samples,
         "rows": n,
+        "by_joint": by_joint,
         "errors": sum(1 for r in ordered if r.get("error") is not None),
         "safe": sum(1 for r in finished if r["ok"]),
         "pass_rate": pass_rate,

@@ -280,10 +280,13 @@ def _warning_lines():
 
     with warnings.catch_warnings():
         shown = warnings.showwarning
+        said = set()
 
         def show(message, category, filename, lineno, file=None, line=None):
             if issubclass(category, SeaArmWarning):
-                print(f"warning: {message}", file=sys.stderr)
+                if str(message) not in said:  # once: every world of a run would say it again
+                    said.add(str(message))
+                    print(f"warning: {message}", file=sys.stderr)
             else:
                 shown(message, category, filename, lineno, file, line)
 
@@ -430,6 +433,13 @@ def cmd_campaign(args) -> int:
     )
     for criterion, value in summary["pass_rate"].items():
         print(f"  pass rate {criterion:45s} {value:.3f}" if value is not None else "")
+    for joint, entry in summary.get("by_joint", {}).items():
+        text = (f"  {joint:16s} servo load up to {entry['peak_servo_load']:.2f}, "
+                f"{entry['overloads']} overloads")  # fmt: skip
+        if "peak_deflection_deg" in entry:
+            text += (f"; deflection up to {entry['peak_deflection_deg']:.1f}/"
+                     f"{entry['design_deflection_deg']:g} deg, {entry['past_design']} past it")  # fmt: skip
+        print(text)
     for case in summary["worst_cases"][:3]:
         print(
             f"  worst #{case['index']}: servo load {case['peak_servo_load']:.2f}; replay: "
@@ -1337,7 +1347,8 @@ def main(argv: list[str] | None = None) -> int:
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _terminate)
     try:
-        return args.func(args)
+        with _warning_lines():  # sea-arm's warnings as one line each, whatever the command
+            return args.func(args)
     except SeaArmError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

@@ -16,7 +16,9 @@ def shade_compensation(ax, t, mode, color: str = "tab:red", label: str | None = 
 
 
 def legend_beside(ax, **kwargs) -> None:
-    """The legend right of the axes, never on the data."""
+    """The legend right of the axes, never on the data (none on axes with nothing labelled)."""
+    if not ax.get_legend_handles_labels()[0]:
+        return
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, borderaxespad=0.0,
               **kwargs)  # fmt: skip
 

@@ -306,7 +306,7 @@ def init_robot(
         waves = [(w, side) for w, side in waves if side is not None]
         for wave, side in waves[:TRIES]:
             data = write(hs, wave, facing, side)
-            write_atomic(out, HEADER + tomli_w.dumps(data))
+            write_atomic(out, HEADER + _inline_arrays(tomli_w.dumps(data)))
             if progress:
                 progress("checking the gestures")
             try:
@@ -320,7 +320,7 @@ def init_robot(
             if rate != 1000.0:
                 data["config"] = {"physics": {"rate_hz": rate}}
                 data["sources"]["config.physics.rate_hz"] = agreement
-                write_atomic(out, HEADER + tomli_w.dumps(data))
+                write_atomic(out, HEADER + _inline_arrays(tomli_w.dumps(data)))
             return {"description": str(out), "warnings": warnings, "joints": sea_names,
                     "handshake_target_m": data["handshake"]["target_m"],
                     "wave_center_m": data["wave"]["center_m"], "physics_rate_hz": rate,
@@ -379,6 +379,17 @@ def physics_rate(path: Path) -> tuple[float, str]:
         previous = current
     return RATES_HZ[-1], (f"inferred: no rate up to {RATES_HZ[-1]:g} Hz agreed with the next; "
                           "the highest tried")  # fmt: skip
+
+
+def _inline_arrays(text: str) -> str:
+    """tomli_w's one-item-a-line arrays of numbers and names on one line each."""
+    import re
+
+    def join(match) -> str:
+        items = [line.strip().rstrip(",") for line in match.group(1).splitlines()]
+        return "[" + ", ".join(items) + "]"
+
+    return re.sub(r"\[\n((?:[ ]+[^\n\[\]]+,\n)+)\]", join, text)
 
 
 def _relative(path: Path, folder: Path) -> str:

@@ -243,9 +243,6 @@ def _check_joint(model, sea, servo_cfg, spring_cfg, other_poses, rng) -> JointCh
         inertia.append(float(pin.crba(pin_model, data, q)[v, v]))
     loads = np.abs(np.array(loads))
     worst_pose, load_max = refine_worst(model, sea, v, poses, loads)
-    poses = np.vstack([poses, worst_pose])
-    loads = np.append(loads, load_max)
-    worst = len(poses) - 1
     series = 1.0 / (1.0 / spring.stiffness_nm_per_rad + 1.0 / servo.stiffness_nm_per_rad)
     motors = {s.motor: s.name for s in model.seas}  # the pose by arm angle: SEA names
     springs = {s.spring for s in model.seas}
@@ -255,7 +252,7 @@ def _check_joint(model, sea, servo_cfg, spring_cfg, other_poses, rng) -> JointCh
         cap_nm=cap,
         load_max_nm=load_max,
         worst_pose_deg={
-            motors.get(n, n): math.degrees(poses[worst][model.v_index[n]])
+            motors.get(n, n): math.degrees(worst_pose[model.v_index[n]])
             for n in model.dof_names
             if n not in springs
         },

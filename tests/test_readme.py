@@ -3,6 +3,7 @@ installed), and its quick-start CLI lines name commands, scenarios and options t
 
 from __future__ import annotations
 
+import json
 import re
 import shlex
 import subprocess
@@ -58,3 +59,30 @@ def test_cli_lines_parse():
             parser.parse_args(argv)
         except SystemExit as exit_:
             assert exit_.code == 0, command
+
+
+def _marked_block(marker: str) -> tuple[int, str]:
+    """The shell block that follows ``<!-- run: MARKER -->`` in the README."""
+    text = README.read_text()
+    match = re.search(rf"<!-- run: {marker} -->\n```sh\n(.*?)^```", text, re.S | re.M)
+    assert match, marker
+    return text[: match.start()].count("\n") + 2, match.group(1)
+
+
+def test_your_own_robot_runs_verbatim(tmp_path):
+    """README "Your own robot": seaify -> robot init -> run -> campaign -> pfl -> report, each line
+    as written, in an empty folder; each exits 0 and leaves what the next one reads."""
+    import os
+
+    line, block = _marked_block("your-own-robot")
+    env = dict(os.environ)
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env['PATH']}"
+    for k, command in enumerate(block.strip().splitlines()):
+        done = subprocess.run(["bash", "-c", command], cwd=tmp_path, env=env,
+                              capture_output=True, text=True, timeout=900)  # fmt: skip
+        assert done.returncode == 0, f"README line {line + k}: {command}\n{done.stderr[-2000:]}"
+        if command.startswith("sea-arm run handshake-tug"):
+            assert "r_sho_pitch" in done.stdout and "r_el" in done.stdout  # its joints
+    summary = json.loads((tmp_path / "runs" / "my-campaign" / "summary.json").read_text())
+    assert summary["rows"] == 200 and summary["errors"] == 0
+    assert (tmp_path / "runs" / "my-handshake-tug" / "report.html").is_file()
