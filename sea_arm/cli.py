@@ -437,8 +437,8 @@ def cmd_campaign(args) -> int:
         text = (f"  {joint:16s} servo load up to {entry['peak_servo_load']:.2f}, "
                 f"{entry['overloads']} overloads")  # fmt: skip
         if "peak_deflection_deg" in entry:
-            text += (f"; deflection up to {entry['peak_deflection_deg']:.1f}/"
-                     f"{entry['design_deflection_deg']:g} deg, {entry['past_design']} past it")  # fmt: skip
+            peak, design = entry["peak_deflection_deg"], entry["design_deflection_deg"]
+            text += f"; deflection up to {peak:.1f}/{design:g} deg, {entry['past_design']} past it"
         print(text)
     for case in summary["worst_cases"][:3]:
         print(
