@@ -118,6 +118,10 @@ class RobotDescription:
     handshake_height_m: float | None = None
     regions: dict[str, tuple[str, ...]] = field(default_factory=dict)
     payload_link: str = ""
+    # arm-hold's poses: the palm at least this high [m] and outside these boxes (the torso:
+    # [[x, y, z] low corner, [x, y, z] high corner], world) [m]
+    min_palm_height_m: float = -math.inf
+    keep_out_m: tuple = ()
     view_target_m: tuple[float, float, float] | None = None  # a camera's look-at point [m]
     view_distance_m: float | None = None
     # configuration defaults of this robot (config.toml's keys, e.g. {"physics": {"rate_hz":
@@ -128,12 +132,13 @@ class RobotDescription:
     @property
     def view(self) -> tuple[tuple[float, float, float], float]:
         """A camera's look-at point [m] and distance [m]: the description's ``[view]``, else
-        half-way to the handshake target, from 1.5 x its distance (or a bench's view)."""
+        at the handshake target's height half-way out to it, from 3 x its reach (at least
+        0.8 m), or a bench's view."""
         if self.view_target_m is not None:
             return self.view_target_m, self.view_distance_m or 1.0
-        if self.handshake_target_m is not None:
-            target = tuple(0.5 * v for v in self.handshake_target_m)
-            return target, 1.5 * max(0.4, math.dist(self.handshake_target_m, (0, 0, 0)))
+        if self.handshake_target_m is not None:  # between the base's axis and the hand
+            x, y, z = self.handshake_target_m
+            return (0.5 * x, 0.5 * y, z), max(0.8, 3.0 * math.hypot(x, y))
         return (0.0, -0.1, 0.3), self.view_distance_m or 0.7
 
     # --- what the configuration reads (the shape of the former presets) ------------------------
@@ -166,6 +171,16 @@ class RobotDescription:
             return self.name
         return str(self.path)
 
+    def hand_clear(self, palm) -> bool:
+        """Whether a palm position [m] is above ``min_palm_height_m`` and outside every
+        ``keep_out_m`` box."""
+        if not palm[2] > self.min_palm_height_m:
+            return False
+        for low, high in self.keep_out_m:
+            if all(lo <= p <= hi for p, lo, hi in zip(palm, low, high, strict=True)):
+                return False
+        return True
+
     def rest_positions(self, servo_joints: dict[str, str]) -> dict[str, float]:
         """The rest pose [rad] by URDF joint name (servo names mapped through ``servo_joints``)."""
         return {servo_joints.get(name, name): value for name, value in self.rest_rad.items()}
@@ -195,6 +210,18 @@ def _tables(data: dict, section: str, path: Path) -> dict[str, dict]:
     if not isinstance(tables, dict) or not all(isinstance(t, dict) for t in tables.values()):
         raise _err(section, tables, "a table of tables by SEA name", path)
     return {name: dict(table) for name, table in tables.items()}
+
+
+def _boxes(gestures: dict, path: Path) -> tuple:
+    boxes = gestures.get("keep_out_m", [])
+    ok = isinstance(boxes, list) and all(
+        isinstance(box, list) and len(box) == 2 and all(
+            isinstance(c, list) and len(c) == 3 and all(
+                isinstance(v, (int, float)) and not isinstance(v, bool) for v in c) for c in box)
+        for box in boxes)  # fmt: skip
+    if not ok:
+        raise _err("gestures.keep_out_m", boxes, "a list of [[x, y, z], [x, y, z]] boxes [m]", path)
+    return tuple((tuple(map(float, low)), tuple(map(float, high))) for low, high in boxes)
 
 
 def _text(data: dict, key: str, path: Path, default: str = "") -> str:
@@ -283,6 +310,8 @@ def parse(data: dict, path: Path) -> RobotDescription:
         view_target_m=_vector(view, "view.target_m", path),
         view_distance_m=view.get("distance_m"),
         config=_table(data, "config", path),
+        min_palm_height_m=float(gestures.get("min_palm_height_m", -math.inf)),
+        keep_out_m=_boxes(gestures, path),
         sources={str(k): str(v) for k, v in sources.items()},
     )
 

@@ -159,9 +159,15 @@ def model_problems(urdf_path: str | Path) -> list[str]:
     if not problems or not missing:
         try:
             problems += [f"{urdf_path.name}: {line}" for line in engine_mismatches(urdf_path)]
-        except Exception as err:  # a URDF PyBullet cannot load: said elsewhere, by the loader
-            problems.append(f"{urdf_path.name}: the engines could not be compared ({err})")
+        except pb_error():  # a URDF PyBullet cannot load as it is (package:// meshes that
+            pass  # resolve only once seaify makes them absolute): the loader says so when used
     return problems
+
+
+def pb_error() -> type:
+    import pybullet as pb
+
+    return pb.error
 
 
 def warn_model_problems(urdf_path: str | Path, stacklevel: int = 3) -> list[str]:

@@ -318,3 +318,24 @@ def test_keys_follow_the_described_robot(humanoid):
     assert "springs.r_el.tau0_nm" in keys and "servos.r_sho_pitch.model" in keys
     assert not any(k.startswith("springs.elbow") for k in keys)
     assert JOINTS[3] == "r_el"
+
+
+def test_gym_and_validate_take_a_description(humanoid):
+    """The Gym handshake steps the described robot's joints; `validate --robot` compares its
+    gravity, mass matrix and spring modes with MuJoCo's, and they agree."""
+    import gymnasium as gym
+
+    import sea_arm.envs  # noqa: F401  (registers the environments)
+    from sea_arm.validation import run_validation
+
+    env = _quiet(gym.make, "sea_arm/Handshake-v0", robot=str(humanoid))
+    try:
+        observation, _ = _quiet(env.reset, seed=0)
+        assert env.unwrapped.joint_names == ["r_sho_pitch", "r_el"]
+        _quiet(env.step, np.zeros(env.action_space.shape, dtype=np.float32))
+    finally:
+        env.close()
+    results = _quiet(run_validation, 0, 3, 2000.0, str(humanoid))
+    names = [c["name"] for c in results["checks"]]
+    assert any("mass matrix" in n for n in names) and any("r_el spring mode" in n for n in names)
+    assert results["passed"], [c for c in results["checks"] if not c["pass"]]

@@ -24,7 +24,13 @@ import pytest
 
 from sea_arm import attach, seaify
 from sea_arm.config import EstimatorConfig
-from sea_arm.errors import EstimatorWarning, SizingWarning
+from sea_arm.errors import EstimatorWarning, ModelCheckWarning, SizingWarning
+
+# attach() repeats the model checks on the seaified xArm6: its two zeroed tensors (asserted once,
+# in the seaified fixture)
+pytestmark = pytest.mark.filterwarnings(
+    r"ignore:xarm6_sea\.urdf. link 'link[23]'.*:sea_arm.errors.ModelCheckWarning"
+)
 
 DATA = pybullet_data.getDataPath()
 PUSH_N = (5.0, 0.0, 0.0)  # [N] at the hand, world axes
@@ -155,9 +161,17 @@ def seaified(tmp_path_factory):
     for arm in (PANDA, XARM):
         folder = tmp_path_factory.mktemp(f"{arm.name}_out")
         urdf = folder / f"{arm.name}_sea.urdf"
-        with warnings.catch_warnings():
-            warnings.simplefilter("error")  # these presets hold: no warning at all
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")  # these presets hold: no warning but the model's
             result = seaify(arm.urdf, arm.seas, urdf)
+        messages = [str(w.message) for w in caught]
+        if arm is XARM:  # PyBullet zeroes two of its inertia tensors (the model checks say so)
+            assert len(messages) == 2 and all(issubclass(w.category, ModelCheckWarning)
+                                              for w in caught), messages  # fmt: skip
+            assert "link 'link2'" in messages[0] and "link 'link3'" in messages[1]
+            assert "triangle inequality is zeroed" in messages[0]
+        else:
+            assert messages == []
         out[arm.name] = (urdf, result)
     return out
 

@@ -76,9 +76,8 @@ def sample_poses(sim: Simulation, params: ArmHoldParams, rng: np.random.Generato
         for name in robot.servo_names:
             load = abs(gravity[model.v_index[model.servo_joints[name]]])
             ok &= load <= SERVO_LOAD_FRACTION * robot.servos[name].max_torque_nm
-        if sim.config.robot == "arm":
-            hand = model.frame_position(q, "palm")
-            ok &= hand[2] > 0.35 and (hand[0] > 0.12 or hand[1] < -0.16)
+        if sim.description.has_hand:  # the hand high enough, and clear of the body
+            ok &= sim.description.hand_clear(model.frame_position(q, model.hand_frame))
         if ok:
             poses.append(pose)
             if len(poses) == params.poses:
