@@ -10,7 +10,15 @@ The public API, by what it is for:
 - errors: :class:`SeaArmError` (base), :class:`ConfigError`, :class:`ModelError`.
 """
 
+from importlib.metadata import PackageNotFoundError as _NotInstalled
+from importlib.metadata import version as _version
+
 from ._quiet import import_pybullet_quietly
+
+try:
+    __version__ = _version("sea-arm")
+except _NotInstalled:  # a source tree on sys.path, not installed
+    __version__ = "0+unknown"
 
 import_pybullet_quietly()
 
@@ -27,6 +35,7 @@ from .simulation import Simulation  # noqa: E402
 from .spring import SpringModel  # noqa: E402
 
 __all__ = [
+    "__version__",
     "ConfigError",
     "DynamixelServo",
     "HybridInputs",

@@ -100,6 +100,7 @@ class RobotDescription:
     urdf: Path
     servo_tables: dict[str, dict]  # [servos.NAME] tables, as read (ServoConfig keys)
     spring_tables: dict[str, dict]  # [springs.NAME] tables, as read (SpringConfig keys)
+    sea_toml: Path | None = None  # the sidecar the tables came from, if any
     hand_link: str = ""
     palm_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     hand_frame: str = ""  # the grasp frame of the metrics ("" = no hand: a bench)
@@ -252,6 +253,7 @@ def parse(data: dict, path: Path) -> RobotDescription:
         raise _err("urdf", urdf_text, f"an existing URDF file ({urdf} does not exist)", path)
     servos, springs = {}, {}
     sea_text = _text(data, "sea_toml", path)
+    sea = None
     if sea_text:
         sea = (base / sea_text).resolve()
         try:
@@ -289,6 +291,7 @@ def parse(data: dict, path: Path) -> RobotDescription:
         urdf=urdf,
         servo_tables=servos,
         spring_tables=springs,
+        sea_toml=sea,
         hand_link=hand_link,
         palm_m=palm,
         hand_frame=frame,
