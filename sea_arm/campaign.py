@@ -74,6 +74,7 @@ ROW_METRICS = (
     "peak_contact_force_n",
     "peak_servo_torque_nm",
     "servo_overload",
+    "servo_at_cap_s",
     "peak_spring_deflection_deg",
     "false_switches",
     "switch_count",
@@ -873,24 +874,13 @@ def summarise(rows: dict[int, dict], scenario, sets, out: Path, seed, samples) -
             for r in finished
         )
         pass_rate[criterion] = (len(finished) - failing) / n if n else None
-    worst = sorted(finished, key=lambda r: -r["peak_servo_load"])[:5]
-    worst_cases = []
-    for row in worst:
-        command = _replay_command(scenario, sets, row, out)
-        worst_cases.append(
-            {
-                "index": row["index"],
-                "peak_servo_load": row["peak_servo_load"],
-                "failures": row["failures"],
-                "replay": command,
-            }
-        )
     by_joint = {}  # the population's extremes per joint, named as the robot names them
     from .runner import build_config
 
     base = build_config(scenario, sets=list(sets))  # the nominal caps and design deflections
     caps = {name: servo.max_torque_nm for name, servo in base.servos.items()}
     designs = {name: spring.design_deflection_deg for name, spring in base.springs.items()}
+    worst_cases, failing_count = _worst_cases(finished, scenario, sets, out, designs)
     for row in finished:
         m = row["metrics"]
         for joint, torque in m["peak_servo_torque_nm"].items():
@@ -915,11 +905,89 @@ def summarise(rows: dict[int, dict], scenario, sets, out: Path, seed, samples) -
         "errors": sum(1 for r in ordered if r.get("error") is not None),
         "safe": sum(1 for r in finished if r["ok"]),
         "pass_rate": pass_rate,
+        "failing": failing_count,
+        # every failing run first (up to LISTED_FAILURES, by criterion, then margin), then the
+        # closest calls to each criterion's bound (CLOSEST_CALLS each); each with its replay
         "worst_cases": worst_cases,
     }
     if finished:
         _envelope_figure(finished, out / "envelope.png")
     return summary
+
+
+LISTED_FAILURES = 50  # failing runs listed (and given a replay file) in a summary
+CLOSEST_CALLS = 3  # passing runs listed per criterion, closest to its bound first
+
+
+def margins(row: dict, designs: dict[str, float]) -> dict[str, float]:
+    """A row's margin to each criterion's bound with a measure, as a share of the bound (1: far
+    inside, 0: at it, < 0: past it): the servos' time at the cap against the overload rule's
+    OVERLOAD_MIN_S (a row without it: its peak load), each spring's peak against its design
+    deflection (``designs``, by SEA name), the peak contact force against the hand's ISO/TS 15066
+    quasi-static limit."""
+    from .safety import ISO_QUASI_STATIC_N, OVERLOAD_MIN_S
+
+    m = row["metrics"]
+    out = {}
+    at_cap = m.get("servo_at_cap_s")
+    if at_cap:
+        out["servo overload"] = 1.0 - max(at_cap.values()) / OVERLOAD_MIN_S
+    else:
+        overload = any(m["servo_overload"].values())
+        out["servo overload"] = -1.0 if overload else 1.0 - row["peak_servo_load"]
+    peaks = m["peak_spring_deflection_deg"]
+    if peaks:
+        shares = [peak / designs[name] for name, peak in peaks.items()]
+        out["spring beyond its design deflection"] = 1.0 - max(shares)
+    out["contact force over the ISO/TS 15066 limit"] = (
+        1.0 - m["peak_contact_force_n"] / ISO_QUASI_STATIC_N["hand"]
+    )
+    return out
+
+
+def _criterion_of(failure: str) -> str:
+    for criterion in CRITERIA:
+        if failure.startswith(criterion) or (
+            criterion == "spring beyond its design deflection" and "spring beyond" in failure
+        ):
+            return criterion
+    return failure
+
+
+def _worst_cases(finished: list[dict], scenario, sets, out: Path, designs) -> tuple[list, int]:
+    """Every failing run first, by criterion (CRITERIA's order) and then margin (furthest past
+    the bound first); then, per criterion with a measure, the CLOSEST_CALLS passing runs nearest
+    its bound. Each entry: index, kind, criterion, margin, failures, peak load, replay."""
+    order = {c: k for k, c in enumerate(CRITERIA)}
+    failing, passing = [], []
+    for row in finished:
+        row_margins = margins(row, designs)
+        if row["failures"]:
+            criterion = min((_criterion_of(f) for f in row["failures"]),
+                            key=lambda c: order.get(c, len(order)))  # fmt: skip
+            failing.append((order.get(criterion, len(order)), row_margins.get(criterion, -1.0),
+                            criterion, row, row_margins))  # fmt: skip
+        else:
+            passing.append((row, row_margins))
+    failing.sort(key=lambda item: (item[0], item[1], item[3]["index"]))
+    cases = []
+
+    def case(kind, criterion, margin, row):
+        cases.append({
+            "index": row["index"], "kind": kind, "criterion": criterion,
+            "margin": None if margin is None else round(float(margin), 4),
+            "failures": row["failures"], "peak_servo_load": row["peak_servo_load"],
+            "replay": _replay_command(scenario, sets, row, out),
+        })  # fmt: skip
+
+    for _, margin, criterion, row, _ in failing[:LISTED_FAILURES]:
+        case("failure", criterion, margin, row)
+    for criterion in CRITERIA:
+        ranked = sorted((m[criterion], row["index"], row) for row, m in passing
+                        if criterion in m)  # fmt: skip
+        for margin, _, row in ranked[:CLOSEST_CALLS]:
+            case("closest call", criterion, margin, row)
+    return cases, len(failing)
 
 
 def _replay_command(scenario, sets, row, out: Path) -> str:
@@ -958,6 +1026,19 @@ def _envelope_figure(rows, path: Path) -> None:
         tug = [r["params"]["tug_magnitude_n"] for r in chosen]
         ax1.scatter(tug, [r["peak_servo_load"] for r in chosen], s=12, label=mode)
         ax2.scatter(tug, [r["metrics"]["peak_contact_force_n"] for r in chosen], s=12, label=mode)
+    failing = [r for r in rows if r["failures"]]
+    touched = [r for r in rows if not r["failures"] and r["peak_servo_load"] >= 0.999]
+    for ax, value in ((ax1, lambda r: r["peak_servo_load"]),
+                      (ax2, lambda r: r["metrics"]["peak_contact_force_n"])):  # fmt: skip
+        if touched:
+            ax.scatter([r["params"]["tug_magnitude_n"] for r in touched],
+                       [value(r) for r in touched], s=40, facecolors="none",
+                       edgecolors="tab:orange", lw=1.0,
+                       label=f"touched the cap < 20 ms ({len(touched)}): not an overload")  # fmt: skip
+        if failing:
+            ax.scatter([r["params"]["tug_magnitude_n"] for r in failing],
+                       [value(r) for r in failing], s=55, marker="x", color="tab:red", lw=1.6,
+                       label=f"failing ({len(failing)}): listed first in summary.json")  # fmt: skip
     ax1.axhline(1.0, color="k", lw=0.8, ls="--", label="servo maximum torque")
     ax1.set_xlabel("tug force [N]")
     ax1.set_ylabel("peak servo torque / maximum [-]")

@@ -440,11 +440,19 @@ def cmd_campaign(args) -> int:
             peak, design = entry["peak_deflection_deg"], entry["design_deflection_deg"]
             text += f"; deflection up to {peak:.1f}/{design:g} deg, {entry['past_design']} past it"
         print(text)
-    for case in summary["worst_cases"][:3]:
-        print(
-            f"  worst #{case['index']}: servo load {case['peak_servo_load']:.2f}; replay: "
-            f"{case['replay']}"
-        )
+    failures = [c for c in summary["worst_cases"] if c["kind"] == "failure"]
+    if failures:
+        shown = failures[:10]
+        print(f"  failing runs, {summary['failing']} (criterion, margin to its bound; first "
+              f"{len(shown)}, all in summary.json):")  # fmt: skip
+        for case in shown:
+            print(f"    FAIL #{case['index']}: {'; '.join(case['failures'])} (margin "
+                  f"{case['margin']:+.3f}); replay: {case['replay']}")  # fmt: skip
+    print("  closest calls (share of each bound left):")
+    for case in summary["worst_cases"]:
+        if case["kind"] == "closest call":
+            print(f"    #{case['index']}: {case['criterion']}, margin {case['margin']:+.3f}; "
+                  f"replay: {case['replay']}")  # fmt: skip
     print(
         f"results in {shlex.quote(str(args.out))}/: rows.jsonl, summary.json, envelope.png, worst/"
     )

@@ -11,7 +11,8 @@ a peak never comes from a sampled log, so it cannot under-read. Definitions:
 - per joint: ``peak_spring_torque_nm`` (the spring's torque on the output, damping and hard stop
   included, SEA joints), ``peak_servo_torque_nm``,
   ``servo_overload`` (the servo sat at its Torque Limit cap for ``OVERLOAD_MIN_S`` or longer: the
-  load was more than it can hold), ``peak_spring_deflection_deg`` (design limit 10 deg),
+  load was more than it can hold), ``servo_at_cap_s`` (its longest time at the cap: a touch
+  below ``OVERLOAD_MIN_S`` is not an overload), ``peak_spring_deflection_deg`` (design limit 10 deg),
   ``time_in_compensation_s``, ``switch_count``, ``false_switches`` (switches into compensation
   while nobody touches the arm, allowing ``RELEASE_MARGIN_S`` after a release for the spring to
   unload), ``tracking_rms_deg`` (arm vs reference where nobody touches and
@@ -124,7 +125,7 @@ def safety_metrics(
         peak_force = max(peak_force, float(getattr(load, "peak_force_n", 0.0)))
     steps = robot.step_peaks()
     joints = {key: {} for key in (
-        "peak_servo_torque_nm", "servo_overload", "switch_count", "false_switches",
+        "peak_servo_torque_nm", "servo_overload", "servo_at_cap_s", "switch_count", "false_switches",
         "time_in_compensation_s", "tracking_rms_deg", "joint_limit_violations",
         "peak_spring_torque_nm", "peak_spring_deflection_deg")}  # fmt: skip
     for name in robot.servo_names:
@@ -141,6 +142,8 @@ def safety_metrics(
         joints["servo_overload"][name] = (
             False if held else bool(steps["longest_saturation_s"][name] >= OVERLOAD_MIN_S)
         )
+        # the longest time at the cap without a break: an overload from OVERLOAD_MIN_S on
+        joints["servo_at_cap_s"][name] = 0.0 if held else steps["longest_saturation_s"][name]
         joints["switch_count"][name] = int(len(edges))
         joints["false_switches"][name] = int(np.count_nonzero(~allowed[edges]))
         joints["time_in_compensation_s"][name] = float(mode.sum() * dt)

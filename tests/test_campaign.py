@@ -109,8 +109,16 @@ def test_summary_agrees_with_the_rows(reference):
     assert summary["pass_rate"]["servo overload"] == pytest.approx(1 - overload / len(rows))
     false = sum(sum(r["metrics"]["false_switches"].values()) > 0 for r in rows)
     assert summary["pass_rate"]["false switches"] == pytest.approx(1 - false / len(rows))
-    loads = sorted((r["peak_servo_load"] for r in rows), reverse=True)
-    assert [c["peak_servo_load"] for c in summary["worst_cases"]] == loads[:5]
+    failing = [r for r in rows if not r["ok"]]
+    assert summary["failing"] == len(failing)
+    kinds = [c["kind"] for c in summary["worst_cases"]]
+    assert kinds == ["failure"] * min(len(failing), 50) + ["closest call"] * (
+        len(kinds) - min(len(failing), 50)
+    )  # every failing run first, then the closest calls
+    calls = [c for c in summary["worst_cases"] if c["kind"] == "closest call"]
+    for criterion in {c["criterion"] for c in calls}:
+        margins = [c["margin"] for c in calls if c["criterion"] == criterion]
+        assert margins == sorted(margins)  # nearest the bound first
     assert (out / "envelope.png").stat().st_size > 10_000
     worst = summary["worst_cases"][0]
     assert worst["replay"].startswith("sea-arm run handshake --config ")
@@ -153,3 +161,29 @@ def test_dask_workers_that_profile_every_10_ms_get_a_warning(tmp_path):
         with pytest.warns(DaskWorkerWarning, match="DASK_DISTRIBUTED__WORKER__PROFILE__INTERVAL"):
             summary = run_campaign("handshake", 1, 0, tmp_path, backend="dask", scheduler=address)
     assert summary["rows"] == 1
+
+
+def test_failing_runs_come_first_in_the_summary_and_the_printout(tmp_path, capsys):
+    """A campaign with failing runs (a rigid arm tugged hard: its elbow servo saturates) lists
+    every one of them first, by criterion and margin, each with its replay command; the closest
+    calls of the passing runs follow."""
+    from sea_arm.cli import main
+
+    argv = ["campaign", "handshake", "--samples", "6", "--seed", "2", "--workers", "1",
+            "--set", "controller.mode=rigid", "--set", "population.tug_magnitude_n=[8, 12]",
+            "--out", str(tmp_path / "c"), "--quiet"]  # fmt: skip
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    summary = json.loads((tmp_path / "c" / "summary.json").read_text())
+    rows = read_rows(tmp_path / "c" / "rows.jsonl")
+    failing = sorted(k for k, r in rows.items() if not r["ok"])
+    assert failing and summary["failing"] == len(failing)
+    listed = [c for c in summary["worst_cases"] if c["kind"] == "failure"]
+    assert sorted(c["index"] for c in listed) == failing
+    assert summary["worst_cases"][: len(listed)] == listed
+    assert all(c["replay"].startswith("sea-arm run handshake --config ") for c in listed)
+    overloads = [c for c in listed if c["criterion"] == "servo overload"]
+    assert [c["margin"] for c in overloads] == sorted(c["margin"] for c in overloads)
+    assert all(c["margin"] <= 0 for c in overloads)  # at the cap for 20 ms or more
+    first = out.index("FAIL #")
+    assert "closest calls" in out[first:] and out.count("FAIL #") == len(failing)
