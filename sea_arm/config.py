@@ -106,6 +106,14 @@ class ControllerConfig:
     min_dwell_s: float = 0.0  # minimum time in a mode before switching again (0: off)
     gravity_feedforward: bool = True  # pre-deflect springs and servos by the Pinocchio gravity load
     velocity_feedforward: bool = True  # lead the goal by the servo's P-loop time constant
+    # the deflection guard judges a deflection that grows at least guard_min_rate_deg_per_s fast
+    # where it will be guard_prediction_s later (0: as measured). 40 ms: an MX-28 turns round
+    # from holding against a tug to yielding at full speed in 25-35 ms (the hard tugs that
+    # passed 10 deg), with a period's margin; 45 deg/s: 1.5 spring-encoder counts a controller
+    # period (modelling choices, issue 33; 90 deg/s and 30 ms still let 1 in 300 hard people
+    # through)
+    guard_prediction_s: float = 0.04
+    guard_min_rate_deg_per_s: float = 45.0
 
     def __post_init__(self):
         _check(
@@ -122,6 +130,8 @@ class ControllerConfig:
             "hysteresis_nm",
             "min_dwell_s",
             "integral_limit_deg",
+            "guard_prediction_s",
+            "guard_min_rate_deg_per_s",
         ):
             value = getattr(self, name)
             _check(value >= 0, name, value, "must be >= 0")

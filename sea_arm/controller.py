@@ -28,7 +28,12 @@ state)``, testable without PyBullet. One instance per servo joint; on an SEA joi
   error at which the servo reaches its torque cap (``guard_lead_rad``), so the servo yields with
   all its torque rather than lagging a ramp by its P-loop time constant (68 ms for an MX-28 at
   P = 32), and the modified reference follows the motor, so the servo holds where it got to when
-  the guard lets go (at ``guard_release_rad``, a hysteresis below the guard level).
+  the guard lets go (at ``guard_release_rad``, a hysteresis below the guard level). A deflection
+  that grows faster than ``guard_rate_rad_s`` is judged where it will be ``guard_prediction_s``
+  later (measured + rate x time): a servo turns round in a few tens of ms, and a hard tug with a
+  fast shake (tugs of 10-12 N, 5 Hz) otherwise carried the elbow past its design deflection
+  before the guard engaged at the measured value. Slow growth (a sine, gravity) is judged as
+  measured.
 
 Modes: ``sea-hybrid`` (all of the above), ``sea-pid`` (the same PID, never switching) and
 ``rigid`` (spring locked, PID on the servo-measured angle, no switching).
@@ -80,6 +85,11 @@ class HybridParams:
     # the guard lets go once the deflection is back under this [rad] (hysteresis; default: the
     # guard level itself)
     guard_release_rad: float | None = None
+    # a deflection that grows at least guard_rate_rad_s fast is judged where it will be this much
+    # later (measured + rate x guard_prediction_s), so the guard engages before the servo, which
+    # needs a few tens of ms to turn round, lets it pass the design deflection [s]; 0: off
+    guard_prediction_s: float = 0.0
+    guard_rate_rad_s: float = math.inf
 
     def __post_init__(self):
         if not (self.tau0_nm > 0.0 and math.isfinite(self.tau0_nm)):
@@ -98,6 +108,7 @@ class HybridState(NamedTuple):
     time_in_mode_s: float = 0.0
     guarding: bool = False  # the deflection guard is on
     offset_rate_rad_s: float = 0.0  # the offset's rate in the last period [rad/s]
+    last_deflection_rad: float = math.nan  # the last period's measured deflection (nan: none)
 
 
 class HybridInputs(NamedTuple):
@@ -135,7 +146,12 @@ def hybrid_step(
     compensating = s.compensating
     deflection = u.spring_deflection_rad
     release = p.guard_deflection_rad if p.guard_release_rad is None else p.guard_release_rad
-    guarding = p.mode == "sea-hybrid" and abs(deflection) > (
+    judged = deflection
+    if p.guard_prediction_s > 0.0 and s.last_deflection_rad == s.last_deflection_rad:
+        growth = (deflection - s.last_deflection_rad) / dt
+        if abs(growth) >= p.guard_rate_rad_s and growth * deflection > 0.0:  # growing fast
+            judged = deflection + growth * p.guard_prediction_s
+    guarding = p.mode == "sea-hybrid" and abs(judged) > (
         release if s.guarding else p.guard_deflection_rad
     )
     if p.mode == "sea-hybrid" and s.time_in_mode_s >= p.min_dwell_s:
@@ -174,7 +190,8 @@ def hybrid_step(
         goal = motor + math.copysign(p.guard_lead_rad, deflection)
         command = HybridCommand(goal, reference_modified, compensating)
         rate = (offset - s.offset_rad) / dt
-        state = HybridState(offset, integral, last_error, compensating, time_in_mode, True, rate)
+        state = HybridState(offset, integral, last_error, compensating, time_in_mode, True, rate,
+                            deflection)  # fmt: skip
         return command, state
     if compensating:
         correction = p.ki_per_s * integral  # frozen
@@ -191,7 +208,8 @@ def hybrid_step(
         last_error = error
     goal = reference_modified + u.feedforward_rad + correction
     command = HybridCommand(goal, reference_modified, compensating)
-    state = HybridState(offset, integral, last_error, compensating, time_in_mode, guarding, rate)
+    state = HybridState(offset, integral, last_error, compensating, time_in_mode, guarding, rate,
+                        deflection)  # fmt: skip
     return command, state
 
 

@@ -151,6 +151,20 @@ KEYS: dict[str, Key] = {
         "N m", "leave compensation below tau0 minus this", "below a servo's torque", 0, 5
     ),  # fmt: skip
     "controller.min_dwell_s": Key("s", "minimum time in a mode", "up to a gesture's length", 0, 5),
+    "controller.guard_prediction_s": Key(
+        "s",
+        "the deflection guard's look-ahead on a fast-growing deflection (0: off)",
+        "a servo's turn-round time (issue 33)",
+        0,
+        0.2,
+    ),  # fmt: skip
+    "controller.guard_min_rate_deg_per_s": Key(
+        "deg/s",
+        "growth from which the guard looks ahead",
+        "three encoder counts a period",
+        0,
+        10000,
+    ),  # fmt: skip
     "controller.gravity_feedforward": Key("-", "pre-deflect springs and servos by gravity"),
     "controller.velocity_feedforward": Key("-", "lead the goal by the servo's time constant"),
     "servos.*.model": Key(

@@ -378,6 +378,14 @@ class SeaRobot:
                     else math.inf
                 ),
                 guard_lead_rad=servo.cap_error_rad,
+                # a guard at the design deflection itself (a spring its link's weight holds near
+                # it, the arm's shoulder) has no room to look ahead: a sine's growth trips it
+                guard_prediction_s=(
+                    cfg.guard_prediction_s
+                    if is_sea and self.config.springs[name].guard_fraction < 1.0
+                    else 0.0
+                ),
+                guard_rate_rad_s=math.radians(cfg.guard_min_rate_deg_per_s),
                 guard_release_rad=(
                     max(self.config.springs[name].guard_fraction - GUARD_HYSTERESIS, 0.0)
                     * self.springs[name].design_deflection_rad
