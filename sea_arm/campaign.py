@@ -1034,7 +1034,7 @@ def _envelope_figure(rows, path: Path) -> None:
             ax.scatter([r["params"]["tug_magnitude_n"] for r in touched],
                        [value(r) for r in touched], s=40, facecolors="none",
                        edgecolors="tab:orange", lw=1.0,
-                       label=f"touched the cap < 20 ms ({len(touched)}): not an overload")  # fmt: skip
+                       label=f"touched the cap < 20 ms ({len(touched)})")  # fmt: skip
         if failing:
             ax.scatter([r["params"]["tug_magnitude_n"] for r in failing],
                        [value(r) for r in failing], s=55, marker="x", color="tab:red", lw=1.6,

@@ -12,7 +12,8 @@ a peak never comes from a sampled log, so it cannot under-read. Definitions:
   included, SEA joints), ``peak_servo_torque_nm``,
   ``servo_overload`` (the servo sat at its Torque Limit cap for ``OVERLOAD_MIN_S`` or longer: the
   load was more than it can hold), ``servo_at_cap_s`` (its longest time at the cap: a touch
-  below ``OVERLOAD_MIN_S`` is not an overload), ``peak_spring_deflection_deg`` (design limit 10 deg),
+  below ``OVERLOAD_MIN_S`` is not an overload), ``peak_spring_deflection_deg`` (design limit
+  10 deg),
   ``time_in_compensation_s``, ``switch_count``, ``false_switches`` (switches into compensation
   while nobody touches the arm, allowing ``RELEASE_MARGIN_S`` after a release for the spring to
   unload), ``tracking_rms_deg`` (arm vs reference where nobody touches and
@@ -125,8 +126,8 @@ def safety_metrics(
         peak_force = max(peak_force, float(getattr(load, "peak_force_n", 0.0)))
     steps = robot.step_peaks()
     joints = {key: {} for key in (
-        "peak_servo_torque_nm", "servo_overload", "servo_at_cap_s", "switch_count", "false_switches",
-        "time_in_compensation_s", "tracking_rms_deg", "joint_limit_violations",
+        "peak_servo_torque_nm", "servo_overload", "servo_at_cap_s", "switch_count",
+        "false_switches", "time_in_compensation_s", "tracking_rms_deg", "joint_limit_violations",
         "peak_spring_torque_nm", "peak_spring_deflection_deg")}  # fmt: skip
     for name in robot.servo_names:
         mode = log[f"{name}.mode"].astype(bool)

@@ -143,8 +143,9 @@ def test_a_campaign_and_pfl_run_on_the_humanoid(humanoid, tmp_path):
     assert all(r["metrics"]["peak_contact_force_n"] > 0 for r in rows)
     manifest = json.loads((tmp_path / "c" / "campaign.json").read_text())
     assert manifest["fidelity_check"]["used"] == "exact"
-    done = subprocess.run([*SEA_ARM, "pfl", "wave", "--set", f"robot={humanoid}", "--json"],
-                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    command = [*SEA_ARM, "pfl", "wave", "--set", f"robot={humanoid}", "--json"]
+    command += ["--out", str(tmp_path / "pfl")]  # never into the checkout
+    done = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     table = json.loads(done.stdout)
     assert set(table["regions_judged"]) == {"hand", "lower_arm", "upper_arm", "chest"}

@@ -1,0 +1,130 @@
+"""``sea-arm campaign``: Monte-Carlo safety campaigns."""
+
+from __future__ import annotations
+
+import shlex
+import sys
+
+from .common import _out_arg, _warning_lines
+
+
+def cmd_campaign(args) -> int:
+    from ..campaign import run_campaign
+
+    bar = None
+
+    def progress(done: int, total: int) -> None:  # the bar appears once the work starts
+        nonlocal bar
+        if args.quiet:
+            return
+        if bar is None:
+            from tqdm import tqdm
+
+            bar = tqdm(total=total, desc=f"campaign {args.scenario}", unit="run", file=sys.stderr)
+        bar.n = done
+        bar.refresh()
+
+    try:
+        with _warning_lines():
+            summary = run_campaign(
+                args.scenario,
+                args.samples,
+                args.seed,
+                args.out,
+                args.workers,
+                args.backend,
+                args.scheduler,
+                args.vary or [],
+                args.set or [],
+                progress,
+                {"ca_file": args.tls_ca_file, "cert": args.tls_cert, "key": args.tls_key},
+                args.fidelity,
+            )
+    except KeyboardInterrupt:
+        if bar is not None:
+            bar.close()
+            bar = None
+        print(
+            f"interrupted: every finished row is kept in {args.out}/rows.jsonl; run the same "
+            "command again to resume",
+            file=sys.stderr,
+        )
+        return 130
+    finally:
+        if bar is not None:
+            bar.close()
+    rate = summary["runs_per_minute"]
+    print(
+        f"{summary['rows']} of {summary['samples']} samples done ({summary['computed_now']} now"
+        + (f", {rate:.0f} runs/min" if rate else "")
+        + f"); safe: {summary['safe']}, "
+        f"errors: {summary['errors']}"
+    )
+    for criterion, value in summary["pass_rate"].items():
+        print(f"  pass rate {criterion:45s} {value:.3f}" if value is not None else "")
+    for joint, entry in summary.get("by_joint", {}).items():
+        text = (f"  {joint:16s} servo load up to {entry['peak_servo_load']:.2f}, "
+                f"{entry['overloads']} overloads")  # fmt: skip
+        if "peak_deflection_deg" in entry:
+            peak, design = entry["peak_deflection_deg"], entry["design_deflection_deg"]
+            text += f"; deflection up to {peak:.1f}/{design:g} deg, {entry['past_design']} past it"
+        print(text)
+    failures = [c for c in summary["worst_cases"] if c["kind"] == "failure"]
+    if failures:
+        shown = failures[:10]
+        print(f"  failing runs, {summary['failing']} (criterion, margin to its bound; first "
+              f"{len(shown)}, all in summary.json):")  # fmt: skip
+        for case in shown:
+            print(f"    FAIL #{case['index']}: {'; '.join(case['failures'])} (margin "
+                  f"{case['margin']:+.3f}); replay: {case['replay']}")  # fmt: skip
+    print("  closest calls (share of each bound left):")
+    for case in summary["worst_cases"]:
+        if case["kind"] == "closest call":
+            print(f"    #{case['index']}: {case['criterion']}, margin {case['margin']:+.3f}; "
+                  f"replay: {case['replay']}")  # fmt: skip
+    print(
+        f"results in {shlex.quote(str(args.out))}/: rows.jsonl, summary.json, envelope.png, worst/"
+    )
+    return 0
+
+
+def add_parser(sub, names: list[str]) -> None:
+    scenario_help = f"one of {', '.join(names)}"  # noqa: F841
+    from ..campaign import FIDELITIES
+
+    camp = sub.add_parser("campaign", help="Monte-Carlo safety campaign, resumable")
+    camp.add_argument("scenario", choices=["handshake"], help="handshake")
+    camp.add_argument("--samples", type=int, required=True, help="people to draw (>= 1)")
+    camp.add_argument("--seed", type=int, default=0, help="population seed (default 0)")
+    camp.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    camp.add_argument("--backend", default="local", choices=["local", "dask"],
+                      help="local process pool (default) or a Dask cluster")  # fmt: skip
+    camp.add_argument(
+        "--scheduler",
+        help="Dask scheduler address: tls://HOST:PORT (with --tls-*) or tcp://HOST:PORT (plain: "
+        "only on a network you trust, see the README)",
+    )
+    camp.add_argument(
+        "--fidelity",
+        default="exact",
+        choices=list(FIDELITIES),
+        help="exact: physics at 1 kHz (the reference); fast: 500 Hz, validated against exact "
+        "(identical verdicts, peaks within 3 %%; README)",
+    )
+    camp.add_argument("--tls-ca-file", help="PEM: the CA that signed the cluster's certificates")
+    camp.add_argument("--tls-cert", help="PEM: this client's certificate")
+    camp.add_argument("--tls-key", help="PEM: this client's private key")
+    camp.add_argument(
+        "--vary",
+        action="append",
+        metavar="NAME",
+        help="also vary: tau0_scale, ks_scale, damping_scale, controller_mode, and the hardware "
+        "against the belief: plant_ks_scale, plant_damping_scale, plant_servo_torque_scale, "
+        "plant_mass_scale, plant_payload_kg",
+    )
+    camp.add_argument("--set", action="append", metavar="KEY=VALUE",
+                      help="override one key of the base configuration (repeatable)")  # fmt: skip
+    camp.add_argument("--out", type=_out_arg, required=True,
+                      help="campaign folder (the same command resumes it)")  # fmt: skip
+    camp.add_argument("--quiet", action="store_true", help="no progress bar")
+    camp.set_defaults(func=cmd_campaign)

@@ -1,0 +1,190 @@
+"""``sea-arm spring design|analyse|convergence``: TPU torsional springs."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+from ..errors import ConfigError
+from .common import _out_arg, _positive
+
+
+def _print_design(record: dict, out, as_json: bool) -> None:
+    shown = {k: v for k, v in record.items() if k != "curve"}
+    if as_json:
+        print(json.dumps(shown, indent=2))
+        return
+    g, r = record["geometry"], record["result"]
+    error = f" ({r['ks_error_percent']:+.2f} % from the target)" if "ks_error_percent" in r else ""
+    print(
+        f"{g['family']}: {g['spires']} spires, coil {g['coil_thickness_mm']:.2f} mm, thickness "
+        f"{g['thickness_mm']:.2f} mm, shape angle {g['sweep_angle_deg']:.1f} deg"
+    )
+    print(f"  Ks {r['ks_nm_per_deg']:.4f} N m/deg{error}, R2 {r['r2']:.4f}")
+    print(
+        f"  peak von Mises {r['peak_von_mises_mpa']:.2f} MPa (allowable "
+        f"{r['allowable_stress_mpa']:.2f} MPa), {r['deflection_at_max_torque_deg']:.2f} deg at "
+        f"{record['design']['max_torque_nm']:.3g} N m"
+    )
+    print(f"  mass {r['mass_kg'] * 1e3:.1f} g, inertia {r['inertia_kg_m2']:.3e} kg m^2")
+    if "sweep_s" in record["design"]:
+        d = record["design"]
+        print(f"  swept {d['swept']} designs ({d['feasible']} feasible) in {d['sweep_s']:.0f} s")
+    if out is not None:
+        print(f"results in {out}/: {', '.join(record['files'])}")
+
+
+def _check_design_options(args) -> None:
+    """`spring design`'s options, one line naming the option (before the sweep)."""
+    for key, value, high in (("--target-ks-nm-per-deg", args.target_ks_nm_per_deg, 100.0),
+                             ("--max-torque-nm", args.max_torque_nm, 200.0),
+                             ("--od-mm", args.od_mm, 500.0), ("--id-mm", args.id_mm, 500.0),
+                             ("--modulus-factor", args.modulus_factor, 10.0)):  # fmt: skip
+        _positive(key, value, high)
+    if args.thickness_mm is not None:
+        _positive("--thickness-mm", args.thickness_mm, 200.0)
+    if args.id_mm >= args.od_mm:
+        raise ConfigError("--id-mm", args.id_mm, f"less than --od-mm ({args.od_mm:g} mm)")
+    low, high = args.spires
+    if not 2 <= low <= high <= 40:
+        raise ConfigError("--spires", f"{low} {high}", "MIN MAX with 2 <= MIN <= MAX <= 40")
+    first, last, step = args.coil_mm
+    if not (all(map(math.isfinite, args.coil_mm)) and 0 < first <= last and step > 0):
+        raise ConfigError("--coil-mm", " ".join(f"{v:g}" for v in args.coil_mm),
+                          "MIN MAX STEP in mm with 0 < MIN <= MAX and STEP > 0")  # fmt: skip
+    count = (high - low + 1) * (int(round((last - first) / step)) + 1)
+    if count > 2000:
+        raise ConfigError("--coil-mm", " ".join(f"{v:g}" for v in args.coil_mm),
+                          f"at most 2000 designs per family ({count} asked)")  # fmt: skip
+
+
+def cmd_spring_design(args) -> int:
+    import math
+
+    from ..design.material import Material
+    from ..design.procedure import design
+    from ..design.sweep import DesignTarget, SweepConfig
+
+    _check_design_options(args)
+    target = DesignTarget(
+        stiffness_nm_per_rad=args.target_ks_nm_per_deg * 180.0 / math.pi,
+        max_torque_nm=args.max_torque_nm,
+        outer_diameter_m=args.od_mm / 1e3,
+        inner_diameter_m=args.id_mm / 1e3,
+        thickness_m=None if args.thickness_mm is None else args.thickness_mm / 1e3,
+    )
+    config = SweepConfig(
+        families=tuple(args.family or SweepConfig().families),
+        spires=tuple(range(args.spires[0], args.spires[1] + 1)),
+        coil_thickness_m=tuple(
+            round(args.coil_mm[0] + k * args.coil_mm[2], 6) / 1e3
+            for k in range(int(round((args.coil_mm[1] - args.coil_mm[0]) / args.coil_mm[2])) + 1)
+        ),
+    )
+    material = Material(effective_modulus_factor=args.modulus_factor)
+    bar = None
+
+    def progress(done: int, total: int) -> None:  # the bar appears once the sweep runs
+        nonlocal bar
+        if args.json:
+            return
+        if bar is None:
+            from tqdm import tqdm
+
+            bar = tqdm(desc="spring sweep", unit="design", file=sys.stderr, leave=False)
+        bar.total = total
+        bar.n = done
+        bar.refresh()
+
+    try:
+        record = design(target, Path(args.out), material, config, progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    _print_design(record, args.out, args.json)
+    return 0
+
+
+def cmd_spring_analyse(args) -> int:
+    from ..design.procedure import analyse
+
+    out = Path(args.out) if args.out else None
+    if args.max_torque_nm is not None:
+        _positive("--max-torque-nm", args.max_torque_nm, 200.0)
+    record = analyse(Path(args.geometry), out, args.max_torque_nm)
+    _print_design(record, out, args.json)
+    return 0
+
+
+def cmd_spring_convergence(args) -> int:
+    from ..design.procedure import convergence
+
+    report = convergence(Path(args.geometry), Path(args.out), solid=args.solid)
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    print("refinement  size [mm]  triangles  Ks [N m/deg]  change [%]  peak vM at 10 deg [MPa]")
+    for row in report["convergence"]:
+        change = "" if row["change_percent"] is None else f"{row['change_percent']:+.3f}"
+        print(f"{row['refinement']:10.2f} {row['element_size_mm']:10.3f} {row['elements']:10d} "
+              f"{row['ks_nm_per_deg']:13.5f} {change:>11s} "
+              f"{row['peak_von_mises_mpa_at_10_deg']:12.3f}")  # fmt: skip
+    if "solid_comparison" in report:
+        c = report["solid_comparison"]
+        print(f"plane stress {c['ks_plane_stress_nm_per_deg']:.5f} vs solid "
+              f"{c['ks_solid_nm_per_deg']:.5f} N m/deg ({c['difference_percent']:+.2f} %, "
+              f"{c['tetrahedra']} P2 tetrahedra)")  # fmt: skip
+    print(f"results in {args.out}/: convergence.json, convergence.png")
+    return 0
+
+
+def _add_spring_parser(sub) -> None:
+    spring = sub.add_parser("spring", help="design or analyse a TPU torsional spring (FEA)")
+    spring_sub = spring.add_subparsers(dest="spring_command", required=True)
+    des = spring_sub.add_parser(
+        "design", help="the paper's design sweep (Table 3) for a target stiffness"
+    )
+    des.add_argument("--target-ks-nm-per-deg", type=float, required=True,
+                     help="stiffness to reach [N m/deg] (paper: 0.064)")  # fmt: skip
+    des.add_argument("--max-torque-nm", type=float, required=True,
+                     help="torque at the design deflection [N m] (paper: 0.64)")  # fmt: skip
+    des.add_argument("--od-mm", type=float, default=70.0, help="outer diameter (paper: 70)")
+    des.add_argument("--id-mm", type=float, default=25.0, help="inner diameter (paper: 25)")
+    des.add_argument(
+        "--thickness-mm", type=float, help="fix the axial thickness (default: chosen, 3-20 mm)"
+    )
+    des.add_argument("--family", action="append", choices=["s-curve", "spiral"],
+                     help="arm shapes to sweep (repeatable; default both)")  # fmt: skip
+    des.add_argument("--spires", type=int, nargs=2, default=[6, 10], metavar=("MIN", "MAX"),
+                     help="spire counts to sweep (Table 3: 6-10)")  # fmt: skip
+    des.add_argument("--coil-mm", type=float, nargs=3, default=[2.0, 4.0, 0.4],
+                     metavar=("MIN", "MAX", "STEP"), help="coil thickness (Table 3)")  # fmt: skip
+    des.add_argument("--modulus-factor", type=float, default=1.0,
+                     help="effective-modulus factor for infill/anisotropy")  # fmt: skip
+    des.add_argument(
+        "--out", type=_out_arg, required=True, help="folder for spring.toml, spring.stl, ..."
+    )
+    des.add_argument("--json", action="store_true", help="print the result as JSON")
+    des.set_defaults(func=cmd_spring_design)
+    ana = spring_sub.add_parser("analyse", help="FEA of one geometry ([geometry] table)")
+    ana.add_argument("geometry", help="TOML file with a [geometry] table, e.g. a spring.toml")
+    ana.add_argument("--max-torque-nm", type=float, help="load case (default: the file's, 0.64)")
+    ana.add_argument(
+        "--out", type=_out_arg, help="also write spring.toml, spring.stl and figures here"
+    )
+    ana.add_argument("--json", action="store_true", help="print the result as JSON")
+    ana.set_defaults(func=cmd_spring_analyse)
+    conv = spring_sub.add_parser("convergence", help="mesh-convergence study of one geometry")
+    conv.add_argument("geometry", help="TOML file with a [geometry] table, e.g. a spring.toml")
+    conv.add_argument(
+        "--out", type=_out_arg, required=True, help="folder for convergence.json and .png"
+    )
+    conv.add_argument("--solid", action="store_true", help="also compare with a 3D solid model")
+    conv.add_argument("--json", action="store_true", help="print the study as JSON")
+    conv.set_defaults(func=cmd_spring_convergence)
+
+
+def add_parser(sub, names: list[str]) -> None:
+    _add_spring_parser(sub)
