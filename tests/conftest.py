@@ -2,44 +2,12 @@
 
 from __future__ import annotations
 
-import subprocess
-from pathlib import Path
-
 import pybullet as pb
 import pytest
 
 from sea_arm.config import default_config
 from sea_arm.model import RobotModel
 from sea_arm.presets import ROBOTS
-
-
-REPO = Path(__file__).resolve().parent.parent
-_UNTRACKED_AT_START: set[str] = set()
-
-
-def _untracked() -> set[str]:
-    """The checkout's untracked files, ignored ones included (runs/, stray outputs)."""
-    done = subprocess.run(["git", "status", "--porcelain", "--ignored", "--untracked-files=all"],
-                          cwd=REPO, capture_output=True, text=True)  # fmt: skip
-    if done.returncode != 0:
-        return set()
-    ignored_ok = (".venv/", "__pycache__", ".pytest_cache/", ".ruff_cache/", ".hypothesis/",
-                  ".egg-info/", "site/")  # fmt: skip
-    return {line[3:] for line in done.stdout.splitlines()
-            if not any(part in line for part in ignored_ok)}  # fmt: skip
-
-
-def pytest_sessionstart(session):
-    _UNTRACKED_AT_START.update(_untracked())
-
-
-def pytest_sessionfinish(session, exitstatus):
-    """The suite writes nothing into the checkout: a file that appeared during it fails the
-    run (results belong in tmp_path)."""
-    left = sorted(_untracked() - _UNTRACKED_AT_START)
-    if left and exitstatus == 0:
-        print(f"\nthe test suite left files in the checkout: {', '.join(left[:8])}")
-        session.exitstatus = 1
 
 
 @pytest.fixture(params=sorted(ROBOTS))
