@@ -4,7 +4,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help setup demo test lint bench clean
+.PHONY: help setup demo test lint docs bench clean
 
 help:  ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-8s %s\n", $$1, $$2}'
@@ -26,8 +26,11 @@ test: $(STAMP)  ## set up, then run the test suite
 lint: $(STAMP)  ## ruff lint and format check
 	$(VENV)/bin/ruff check . && $(VENV)/bin/ruff format --check .
 
+docs: $(STAMP)  ## build the guides in docs/ into site/ (strict: a broken link or reference fails)
+	$(VENV)/bin/mkdocs build --strict --site-dir site
+
 bench: $(STAMP)  ## inner-loop benchmark
 	$(VENV)/bin/sea-arm bench
 
 clean:  ## remove the virtual environment and run outputs
-	rm -rf $(VENV) runs
+	rm -rf $(VENV) runs site

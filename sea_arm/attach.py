@@ -74,7 +74,9 @@ def attach(
         sea_toml: springs and servos by SEA name (default: ``urdf_path`` with suffix
             ``.sea.toml``, as :func:`~sea_arm.seaify.seaify` writes it); ``servos`` and
             ``springs`` override it.
-        controller, sensors, estimator: defaults if omitted.
+        controller: the controller's settings (default if omitted).
+        sensors: the sensors' settings (default if omitted).
+        estimator: the estimator's settings (default if omitted).
         seed: sensor-noise seed.
         force: attach although the design check finds an SEA that cannot hold its link.
 
