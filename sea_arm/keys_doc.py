@@ -15,10 +15,10 @@ def page() -> str:
     lines = [
         "# Configuration keys",
         "",
-        "Generated from `sea_arm/keys.py` by `python -m sea_arm.keys_doc` (a test keeps this page",
-        "equal to what it prints). Every key of a scenario's `config.toml`, with its unit, default,",
-        "allowed range and where the range comes from; `sea-arm keys SCENARIO` prints the same for",
-        "one scenario (`--set robot=ROBOT.toml`: the keys of that robot's joints).",
+        "Generated from `sea_arm/keys.py` by `python -m sea_arm.keys_doc` (a test keeps this",
+        "page equal to what it prints). Every key of a scenario's `config.toml`, with its unit,",
+        "default, allowed range and where the range comes from; `sea-arm keys SCENARIO` prints",
+        "the same for one scenario (`--set robot=ROBOT.toml`: the keys of that robot's joints).",
         "",
     ]
     seen: dict[str, dict] = {}

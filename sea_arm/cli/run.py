@@ -52,8 +52,12 @@ def _summary(metrics: dict, out: Path) -> list[str]:
             peak, design = row.get("peak_spring_deflection_deg"), row.get("design_deflection_deg")
             deflection = f"{peak:.1f}/{design:g} deg" if peak is not None and design else "-"
             switches = row.get("switch_count", "-")
+            at_cap = (metrics.get("servo_at_cap_s") or {}).get(joint)
+            note = ""
+            if at_cap and not row.get("servo_overload"):  # a touch, not an overload
+                note = f"  at the cap {at_cap * 1000:.0f} ms (an overload is 20 ms or more)"
             lines.append(f"  {joint:16s} {'-' if load is None else f'{load:.2f}':>10s} "
-                         f"{deflection:>12s} {switches!s:>8s}")  # fmt: skip
+                         f"{deflection:>12s} {switches!s:>8s}{note}")  # fmt: skip
     iso = metrics.get("iso15066")
     if isinstance(iso, dict):
         region, limit = iso["body_region"], iso["quasi_static_limit_n"]
