@@ -29,11 +29,12 @@ state)``, testable without PyBullet. One instance per servo joint; on an SEA joi
   all its torque rather than lagging a ramp by its P-loop time constant (68 ms for an MX-28 at
   P = 32), and the modified reference follows the motor, so the servo holds where it got to when
   the guard lets go (at ``guard_release_rad``, a hysteresis below the guard level). A deflection
-  that grows faster than ``guard_rate_rad_s`` is judged where it will be ``guard_prediction_s``
-  later (measured + rate x time): a servo turns round in a few tens of ms, and a hard tug with a
-  fast shake (tugs of 10-12 N, 5 Hz) otherwise carried the elbow past its design deflection
-  before the guard engaged at the measured value. Slow growth (a sine, gravity) is judged as
-  measured.
+  that grows faster than ``guard_rate_rad_s`` and will be past the design deflection
+  ``guard_design_rad`` within ``guard_prediction_s`` (measured + rate x time) engages the guard
+  at once: a servo turns round in a few tens of ms, and a hard tug with a fast shake (tugs of
+  10-12 N, 5 Hz) otherwise carried the elbow past its design deflection before the guard
+  engaged at the measured value. Slow growth (a sine, gravity) and growth that stays inside the
+  design deflection are judged as measured.
 
 Modes: ``sea-hybrid`` (all of the above), ``sea-pid`` (the same PID, never switching) and
 ``rigid`` (spring locked, PID on the servo-measured angle, no switching).
@@ -85,11 +86,12 @@ class HybridParams:
     # the guard lets go once the deflection is back under this [rad] (hysteresis; default: the
     # guard level itself)
     guard_release_rad: float | None = None
-    # a deflection that grows at least guard_rate_rad_s fast is judged where it will be this much
-    # later (measured + rate x guard_prediction_s), so the guard engages before the servo, which
-    # needs a few tens of ms to turn round, lets it pass the design deflection [s]; 0: off
+    # a deflection that grows at least guard_rate_rad_s fast and will be past guard_design_rad
+    # this much later (measured + rate x guard_prediction_s) engages the guard at once, before
+    # the servo, which needs a few tens of ms to turn round, lets it pass [s]; 0: off
     guard_prediction_s: float = 0.0
     guard_rate_rad_s: float = math.inf
+    guard_design_rad: float = math.inf  # the design deflection the look-ahead keeps it under
 
     def __post_init__(self):
         if not (self.tau0_nm > 0.0 and math.isfinite(self.tau0_nm)):
@@ -146,13 +148,13 @@ def hybrid_step(
     compensating = s.compensating
     deflection = u.spring_deflection_rad
     release = p.guard_deflection_rad if p.guard_release_rad is None else p.guard_release_rad
-    judged = deflection
+    ahead = False  # the deflection grows fast enough to pass the design deflection soon
     if p.guard_prediction_s > 0.0 and s.last_deflection_rad == s.last_deflection_rad:
         growth = (deflection - s.last_deflection_rad) / dt
         if abs(growth) >= p.guard_rate_rad_s and growth * deflection > 0.0:  # growing fast
-            judged = deflection + growth * p.guard_prediction_s
-    guarding = p.mode == "sea-hybrid" and abs(judged) > (
-        release if s.guarding else p.guard_deflection_rad
+            ahead = abs(deflection + growth * p.guard_prediction_s) > p.guard_design_rad
+    guarding = p.mode == "sea-hybrid" and (
+        ahead or abs(deflection) > (release if s.guarding else p.guard_deflection_rad)
     )
     if p.mode == "sea-hybrid" and s.time_in_mode_s >= p.min_dwell_s:
         if not compensating and (abs(tau) > p.tau0_nm or guarding):

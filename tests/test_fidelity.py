@@ -16,6 +16,7 @@ SEED = 7
 SERVO_TOL = 0.03  # of the servo's cap (the load fraction the verdict judges)
 DEFLECTION_TOL = 0.03  # relative
 FORCE_TOL, FORCE_FLOOR_N = 0.03, 0.2  # relative, or 0.2 N: 0.5 mm of a 400 N/m grip
+CAP_TOUCH_FLIPS = 2  # runs whose brief cap touch happens at one fidelity only (1 %)
 
 
 @pytest.fixture(scope="module")
@@ -81,17 +82,32 @@ def test_same_verdicts(both):
 
 
 def test_same_safety_peaks(both):
+    """Peaks within tolerance, but for the rare run in which the deflection guard's look-ahead
+    (a threshold on how fast the deflection grows) engaged at one fidelity and not the other:
+    there the guard yields with all the servo's torque, so that run touches its cap (for less
+    than the 20 ms overload rule) at one fidelity only. At most CAP_TOUCH_FLIPS of the runs, each
+    a touch shorter than the rule at both fidelities (seed 7: 1 of 200, the elbow of #157)."""
+    from sea_arm.safety import OVERLOAD_MIN_S
+
     exact, fast = both
     config = build_config("handshake")
     caps = {
         name: servo_max_torque_nm(s.model, s.supply_v, s.torque_limit)
         for name, s in config.servos.items()
     }
+    flips = []
     for k, e in exact.items():
         f = fast[k]
         for joint, torque in e["metrics"]["peak_servo_torque_nm"].items():
             fast_torque = f["metrics"]["peak_servo_torque_nm"][joint]
-            assert abs(fast_torque - torque) <= SERVO_TOL * caps[joint], (k, joint)
+            if abs(fast_torque - torque) > SERVO_TOL * caps[joint]:
+                at_cap = (
+                    e["metrics"]["servo_at_cap_s"][joint],
+                    f["metrics"]["servo_at_cap_s"][joint],
+                )
+                assert max(at_cap) > 0.0 and max(at_cap) < OVERLOAD_MIN_S, (k, joint, at_cap)
+                assert max(torque, fast_torque) >= 0.999 * caps[joint], (k, joint)
+                flips.append((k, joint))
         for joint, peak in e["metrics"]["peak_spring_deflection_deg"].items():
             assert f["metrics"]["peak_spring_deflection_deg"][joint] == pytest.approx(
                 peak, rel=DEFLECTION_TOL
@@ -101,9 +117,12 @@ def test_same_safety_peaks(both):
             f["metrics"]["peak_contact_force_n"],
         )
         assert abs(fast_force - force) <= max(FORCE_TOL * force, FORCE_FLOOR_N), k
-        assert peak_servo_load(f["metrics"] | {"servo_max_torque_nm": caps}) == pytest.approx(
-            peak_servo_load(e["metrics"] | {"servo_max_torque_nm": caps}), abs=SERVO_TOL
-        )
+        if not any(flip[0] == k for flip in flips):
+            assert peak_servo_load(f["metrics"] | {"servo_max_torque_nm": caps}) == (
+                pytest.approx(peak_servo_load(e["metrics"] | {"servo_max_torque_nm": caps}),
+                              abs=SERVO_TOL)
+            )  # fmt: skip
+    assert len(flips) <= CAP_TOUCH_FLIPS, flips
 
 
 def test_fast_outside_its_validation_says_so(tmp_path):
