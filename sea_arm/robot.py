@@ -386,9 +386,7 @@ class SeaRobot:
                     else 0.0
                 ),
                 guard_rate_rad_s=math.radians(cfg.guard_min_rate_deg_per_s),
-                guard_design_rad=(
-                    self.springs[name].design_deflection_rad if is_sea else math.inf
-                ),
+                guard_design_rad=(self.springs[name].design_deflection_rad if is_sea else math.inf),
                 guard_release_rad=(
                     max(self.config.springs[name].guard_fraction - GUARD_HYSTERESIS, 0.0)
                     * self.springs[name].design_deflection_rad

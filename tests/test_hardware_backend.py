@@ -150,7 +150,7 @@ def test_a_hot_servo_trips_the_run(tmp_path):
     try:
         run = hw_run(emu.port, tmp_path / "hw", *FAST_START)
         _, err = run.communicate(timeout=60)
-        assert run.returncode == 3
+        assert run.returncode == 3, err
         assert err.startswith("error: hardware limit at t = ") and err.count("\n") == 1
         assert "servo temperature [C] 90 > 70" in err
         metrics = json.loads((tmp_path / "hw" / "metrics.json").read_text())

@@ -354,11 +354,11 @@ def test_viz_hold_s_keeps_the_page_that_long(tmp_path, capsys, monkeypatch):
     ``--viz-hold-s`` after the playback with the server ended."""
     import urllib.request
 
-    from sea_arm import cli
+    from sea_arm.cli import run as cli_run
     from sea_arm.viz import live
 
     seen = {}
-    real_run_one, real_play = cli.run_one, live.play_live
+    real_run_one, real_play = cli_run.run_one, live.play_live
 
     def run_one_after_the_url(*args, **kwargs):
         url = capsys.readouterr().out.split("meshcat viewer: ", 1)[1].split()[0]
@@ -370,7 +370,7 @@ def test_viz_hold_s_keeps_the_page_that_long(tmp_path, capsys, monkeypatch):
         real_play(model, log, window, speed)
         seen["played_s"], seen["window"] = time.monotonic(), window
 
-    monkeypatch.setattr(cli, "run_one", run_one_after_the_url)
+    monkeypatch.setattr(cli_run, "run_one", run_one_after_the_url)
     monkeypatch.setattr(live, "play_live", play)
     hold_s = 1.5
     status = main(["run", "wave", "--quiet", "--viz", "meshcat", "--viz-speed", "50",
