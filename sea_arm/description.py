@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 import threading
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -361,45 +362,25 @@ def load(value: str | Path) -> RobotDescription:
     return description
 
 
-class _BuiltIn(dict):
+class _BuiltIn(Mapping):
     """``ROBOTS``: the built-in descriptions by name, read from ``urdf/`` when first asked."""
 
-    def _fill(self):
-        if not dict.__len__(self):
-            for name in BUILT_IN:
-                dict.__setitem__(self, name, load(name))
+    def __init__(self):
+        self._loaded: dict[str, RobotDescription] = {}
+
+    def _all(self) -> dict[str, RobotDescription]:
+        if not self._loaded:
+            self._loaded = {name: load(name) for name in BUILT_IN}
+        return self._loaded
 
     def __getitem__(self, key):
-        self._fill()
-        return dict.__getitem__(self, key)
+        return self._all()[key]
 
     def __iter__(self):
-        self._fill()
-        return dict.__iter__(self)
+        return iter(self._all())
 
     def __len__(self):
-        self._fill()
-        return dict.__len__(self)
-
-    def __contains__(self, key):
-        self._fill()
-        return dict.__contains__(self, key)
-
-    def get(self, key, default=None):
-        self._fill()
-        return dict.get(self, key, default)
-
-    def items(self):
-        self._fill()
-        return dict.items(self)
-
-    def keys(self):
-        self._fill()
-        return dict.keys(self)
-
-    def values(self):
-        self._fill()
-        return dict.values(self)
+        return len(self._all())
 
 
-ROBOTS: dict[str, RobotDescription] = _BuiltIn()
+ROBOTS: Mapping[str, RobotDescription] = _BuiltIn()
