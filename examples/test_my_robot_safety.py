@@ -18,8 +18,8 @@ import warnings
 import pybullet_data
 import pytest
 
-from sea_arm import seaify
-from sea_arm.robot_init import init_robot
+from sea_arm.robot import seaify
+from sea_arm.runner.robot_init import init_robot
 
 KUKA = os.path.join(pybullet_data.getDataPath(), "kuka_iiwa", "model.urdf")
 WRIST = {"lbr_iiwa_joint_6": "xm540-eq1", "lbr_iiwa_joint_7": "xm430-eq1"}

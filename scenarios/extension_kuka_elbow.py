@@ -17,8 +17,8 @@ import tempfile
 import pybullet as p
 import pybullet_data
 
-from sea_arm import attach, seaify
 from sea_arm.config import ControllerConfig
+from sea_arm.robot import attach, seaify
 
 ELBOW, BEND = "lbr_iiwa_joint_4", -1.95  # [rad]: the forearm hanging near its balance point
 HOLD = {"lbr_iiwa_joint_2": 1.2}  # the user's own joints [rad]; the rest at 0

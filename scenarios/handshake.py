@@ -10,8 +10,8 @@ Results go to runs/handshake-script/ (config.toml, metrics.json, log.npz, safety
 
 import argparse
 
-from sea_arm.population import verdict
 from sea_arm.runner import build_config, run_scenario
+from sea_arm.safety.criteria import verdict
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument(

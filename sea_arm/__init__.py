@@ -22,17 +22,17 @@ except _NotInstalled:  # a source tree on sys.path, not installed
 
 import_pybullet_quietly()
 
-from .attach import attach  # noqa: E402
-from .controller import HybridInputs, HybridParams, HybridState, hybrid_step  # noqa: E402
+from .actuator.servo import DynamixelServo  # noqa: E402
+from .actuator.spring import SpringModel  # noqa: E402
+from .control.hybrid import HybridInputs, HybridParams, HybridState, hybrid_step  # noqa: E402
 from .errors import ConfigError, ModelError, SeaArmError  # noqa: E402
-from .estimator import InteractionEstimator  # noqa: E402
-from .model import RobotModel  # noqa: E402
-from .robot import SeaRobot  # noqa: E402
-from .runner import build_config, run_scenario  # noqa: E402
-from .seaify import seaify  # noqa: E402
-from .servo import DynamixelServo  # noqa: E402
-from .simulation import Simulation  # noqa: E402
-from .spring import SpringModel  # noqa: E402
+from .model.dynamics import RobotModel  # noqa: E402
+from .robot.attach import attach  # noqa: E402
+from .robot.estimator import InteractionEstimator  # noqa: E402
+from .robot.sea_robot import SeaRobot  # noqa: E402
+from .robot.seaify import seaify  # noqa: E402
+from .runner.run import build_config, run_scenario  # noqa: E402
+from .world.simulation import Simulation  # noqa: E402
 
 __all__ = [
     "__version__",

@@ -47,8 +47,8 @@ from collections.abc import Callable
 
 import pybullet as pb
 
-from .config import default_config
-from .simulation import Simulation
+from .config.build import default_config
+from .world.simulation import Simulation
 
 # the fidelity the campaign figures are measured at (the exact one is measured beside it): the
 # one a safety campaign of thousands of people runs at, validated against exact
@@ -189,8 +189,8 @@ def format_targets(targets: dict[str, dict], figures: dict) -> list[str]:
 
 
 def _fast_config():
-    from .campaign import FIDELITIES
-    from .config import merge, parse_set
+    from .campaign.run import FIDELITIES
+    from .config.build import merge, parse_set
 
     config = default_config("arm")
     for item in FIDELITIES["fast"]:
@@ -204,7 +204,7 @@ def _campaign_rates(samples: int, say: Callable[[str], None], rounds: int = 1) -
     at both fidelities, and on a local Dask cluster: ``rounds`` interleaved rounds, each figure
     the median of its rounds and each ratio the median of its rounds' ratios (this VM's speed
     drifts within minutes: a ratio is only fair between campaigns run one after the other)."""
-    from .campaign import FIDELITIES
+    from .campaign.run import FIDELITIES
 
     by_round = []
     for k in range(rounds):
@@ -242,7 +242,7 @@ def _campaign_rate(samples: int, fidelity: str, **backend) -> float:
     """Runs per minute of one handshake campaign of ``samples`` people in a scratch folder."""
     import tempfile
 
-    from .campaign import run_campaign
+    from .campaign.run import run_campaign
 
     with tempfile.TemporaryDirectory() as folder:
         summary = run_campaign("handshake", samples, 0, folder, fidelity=fidelity, **backend)
@@ -257,7 +257,7 @@ def _dask_rate(samples: int, say: Callable[[str], None]) -> float | None:
         from dask.distributed import Client, LocalCluster
     except ImportError:
         return None
-    from .campaign import DASK_WORKER_SETTINGS
+    from .campaign.backends import DASK_WORKER_SETTINGS
 
     say(f"a {samples}-person campaign, {CAMPAIGN_FIDELITY}, on a local 2-worker Dask cluster")
     with (
@@ -281,11 +281,12 @@ def _dask_rate(samples: int, say: Callable[[str], None]) -> float | None:
 def sample_cost_split(samples: int = 12) -> dict[str, float]:
     """Milliseconds per fast campaign sample spent in each part (see the module docstring),
     measured with timers wrapped around each part for ``samples`` people in one worker."""
-    from .campaign import FIDELITIES, World, draw_samples
-    from .human import HandCoupling
-    from .robot import SeaRobot
+    from .campaign.run import FIDELITIES, draw_samples
+    from .campaign.samples import World
+    from .robot.sea_robot import SeaRobot
     from .scenarios import social
-    from .simulation import Recorder
+    from .world.human import HandCoupling
+    from .world.simulation import Recorder
 
     parts = {
         "actuators": (SeaRobot, "apply_actuators"),

@@ -37,7 +37,7 @@ class DesignError(SeaArmError):
 
 class SizingError(SeaArmError):
     """An SEA's servo or spring cannot hold its link somewhere in the arm's range (the design
-    check, :mod:`sea_arm.sizing`)."""
+    check, :mod:`sea_arm.robot.sizing`)."""
 
 
 class SeaArmWarning(UserWarning):
@@ -68,4 +68,4 @@ class FidelityWarning(SeaArmWarning):
 class ModelCheckWarning(SeaArmWarning):
     """The URDF's model is not what both engines will simulate: a link without ``<inertial>``
     (PyBullet and Pinocchio assume different masses), or PyBullet's mass or inertia of a link
-    differing from the file's (:mod:`sea_arm.model_checks`)."""
+    differing from the file's (:mod:`sea_arm.model.checks`)."""

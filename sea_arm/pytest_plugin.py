@@ -69,10 +69,10 @@ def _robot_digest(robot: str | None, digest) -> None:
     """The description's bytes, and its URDF's and .sea.toml's, in ``digest``."""
     if not robot:
         return
-    from .description import BUILT_IN, load
+    from .model.description import BUILT_IN, load
 
     description = load(robot)
-    if robot not in BUILT_IN:
+    if robot not in BUILT_IN and description.path is not None:
         _file_digest(Path(description.path), digest)
     _file_digest(description.urdf, digest)
     if description.sea_toml is not None:
@@ -115,7 +115,7 @@ class SeaRun:
 
     @property
     def verdict(self):
-        from .verdict import judge
+        from .safety.verdict import judge
 
         return judge(self.metrics, self.config)
 
@@ -131,7 +131,7 @@ class SeaRun:
         )
 
     def assert_no_overload(self) -> None:
-        from .safety import OVERLOAD_MIN_S
+        from .safety.metrics import OVERLOAD_MIN_S
 
         for joint, row in self.joints.items():
             if row.get("servo_overload"):
@@ -159,7 +159,7 @@ class SeaRun:
                 self._fail("false switches", joint, f"{row['false_switches']}", "0")
 
     def assert_safe(self) -> None:
-        """Every criterion of the run's verdict (:func:`sea_arm.verdict.judge`)."""
+        """Every criterion of the run's verdict (:func:`sea_arm.safety.verdict.judge`)."""
         self.assert_no_overload()
         self.assert_deflection_within(1.0)
         self.assert_no_false_switch()
@@ -213,8 +213,8 @@ def sea_run(request):
 
     def run(scenario: str, robot: str | None = None, sets=(), seed: int = 0) -> SeaRun:
         from . import scenarios
-        from .config import to_dict
-        from .runner import _jsonable, build_config
+        from .config.build import to_dict
+        from .runner.run import _jsonable, build_config
 
         all_sets = _robot_sets(robot, sets)
         # keyed by the robot's bytes, not its path (a fixture's folder differs every session)
@@ -244,7 +244,7 @@ def sea_campaign(request):
                  seed: int = 0, sets=(), vary=()) -> SeaCampaign:  # fmt: skip
         import warnings
 
-        from .campaign import run_campaign
+        from .campaign.run import run_campaign
         from .errors import SeaArmWarning
 
         samples = default if samples is None else samples
@@ -264,7 +264,8 @@ def sea_campaign(request):
         rows = [json.loads(line) for line in (folder / "rows.jsonl").read_text().splitlines()
                 if line.strip()]  # fmt: skip
         rows.sort(key=lambda row: row["index"])
-        from .campaign import FIDELITIES, _replay_command
+        from .campaign.run import FIDELITIES
+        from .campaign.summary import _replay_command
 
         used = summary.get("fidelity", "exact")
         replays = {row["index"]: _replay_command(scenario, FIDELITIES[used] + tuple(all_sets),

@@ -6,8 +6,7 @@ import pybullet as pb
 import pytest
 
 from sea_arm.config import default_config
-from sea_arm.model import RobotModel
-from sea_arm.presets import ROBOTS
+from sea_arm.model import ROBOTS, RobotModel
 
 
 @pytest.fixture(params=sorted(ROBOTS))

@@ -8,10 +8,10 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from sea_arm.armature import RotorArmature
+from sea_arm.actuator.armature import RotorArmature
 from sea_arm.config import default_config
 from sea_arm.model import RobotModel
-from sea_arm.simulation import Simulation
+from sea_arm.world.simulation import Simulation
 
 LINK = """
   <link name="{name}">

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from sea_arm import campaign
-from sea_arm.campaign import read_rows, run_campaign
+from sea_arm.campaign import read_rows, run_campaign, samples
 from tests.conftest import local_dask_cluster
 
 SAMPLES = 16
@@ -92,7 +92,7 @@ def test_a_failing_run_is_a_row(tmp_path, monkeypatch):
         return real(self, sample)
 
     monkeypatch.setattr(campaign.World, "run", flaky)
-    monkeypatch.setattr(campaign, "_WORLDS", {})
+    monkeypatch.setattr(samples, "_WORLDS", {})
     summary = run_campaign("handshake", 6, 11, tmp_path, workers=1)
     rows = read_rows(tmp_path / "rows.jsonl")
     assert len(rows) == 6 and summary["errors"] == 1

@@ -7,10 +7,10 @@ import math
 
 import pytest
 
+from sea_arm.actuator.servo import DynamixelServo
 from sea_arm.catalogue import DYNAMIXEL, RPM
 from sea_arm.config import ServoConfig, from_dict
 from sea_arm.errors import ConfigError
-from sea_arm.servo import DynamixelServo
 
 REL = 1e-12  # conversions are exact arithmetic on datasheet numbers
 

@@ -10,8 +10,7 @@ import pytest
 from sea_arm.cli import main
 from sea_arm.config import default_config, dump_toml, merge, parse_set
 from sea_arm.errors import ConfigError, ModelError
-from sea_arm.model import RobotModel
-from sea_arm.presets import ROBOTS
+from sea_arm.model import ROBOTS, RobotModel
 
 BAD_SETS = [
     ("springs.elbow.ks_nm_per_deg=-1.0", "springs.elbow.ks_nm_per_deg", "-1.0"),
@@ -113,8 +112,8 @@ def test_nan_is_rejected_everywhere_floats_are_read():
 
 
 def test_population_ranges_are_keys_with_physical_bounds():
-    from sea_arm.population import RANGES
     from sea_arm.runner import build_config
+    from sea_arm.world.population import RANGES
 
     config = build_config("handshake", sets=["population.tug_magnitude_n=[0, 12]"])
     assert config.population.tug_magnitude_n == (0.0, 12.0)
@@ -130,7 +129,7 @@ def test_population_ranges_are_keys_with_physical_bounds():
 
 def test_campaign_people_come_from_the_configured_ranges():
     from sea_arm.campaign import draw_samples
-    from sea_arm.population import RANGES
+    from sea_arm.world.population import RANGES
 
     wide = {**RANGES, "tug_magnitude_n": (10.0, 12.0)}
     assert all(10.0 <= s.person.draws["tug_magnitude_n"] <= 12.0

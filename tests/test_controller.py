@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sea_arm.controller import (
+from sea_arm.control.hybrid import (
     ControlInputError,
     HybridInputs,
     HybridParams,

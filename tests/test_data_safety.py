@@ -16,7 +16,8 @@ from pathlib import Path
 import pytest
 
 from sea_arm import campaign
-from sea_arm.campaign import CampaignStoppedError, read_rows, run_campaign
+from sea_arm.campaign import CampaignStoppedError, backends, read_rows, run_campaign, samples
+from sea_arm.campaign import rows as rows_module
 from sea_arm.errors import ConfigError
 from tests.conftest import local_dask_cluster
 
@@ -91,7 +92,7 @@ def test_a_full_disk_stops_in_one_line_with_the_rows_intact(tmp_path, monkeypatc
             raise OSError(errno.ENOSPC, "No space left on device")
         return real_write(fd, data)
 
-    monkeypatch.setattr(campaign.os, "write", full_after_two_rows)
+    monkeypatch.setattr(rows_module.os, "write", full_after_two_rows)
     with pytest.raises(CampaignStoppedError, match="No space left on device.*kept"):
         run_campaign("handshake", N, SEED, tmp_path, workers=1)
     monkeypatch.undo()
@@ -172,7 +173,7 @@ def test_a_sample_that_kills_its_worker_becomes_an_error_row(tmp_path, monkeypat
         return real(self, sample)
 
     monkeypatch.setattr(campaign.World, "run", deadly)  # fork: the workers see it too
-    monkeypatch.setattr(campaign, "_WORLDS", {})
+    monkeypatch.setattr(samples, "_WORLDS", {})
     summary = run_campaign("handshake", N, SEED, tmp_path, workers=2)
     rows = read_rows(tmp_path / "rows.jsonl")
     assert sorted(rows) == list(range(N)) and summary["errors"] == 1
@@ -197,7 +198,7 @@ def test_the_manifest_guards_the_population(tmp_path):
 
 
 def test_an_unreachable_scheduler_is_one_line(tmp_path, monkeypatch):
-    monkeypatch.setattr(campaign, "DASK_CONNECT_TIMEOUT_S", 1.0)
+    monkeypatch.setattr(backends, "DASK_CONNECT_TIMEOUT_S", 1.0)
     with pytest.raises(CampaignStoppedError, match="cannot reach the Dask scheduler.*again"):
         run_campaign("handshake", 2, SEED, tmp_path, backend="dask",
                      scheduler="tcp://127.0.0.1:9")  # fmt: skip
@@ -269,7 +270,7 @@ def test_a_new_run_replaces_the_old_one_whole_and_a_planted_link_is_not_followed
 
 
 def test_the_report_refuses_a_planted_figure_link_and_encodes_its_links(earlier_run, tmp_path):
-    from sea_arm.report import write_report
+    from sea_arm.runner.report import write_report
 
     run = tmp_path / "javascript:alert(1)"
     run.mkdir()
@@ -292,8 +293,8 @@ def test_the_report_refuses_a_planted_figure_link_and_encodes_its_links(earlier_
 
 
 def test_seaify_never_overwrites_its_inputs(tmp_path):
-    from sea_arm.presets import ROBOTS
-    from sea_arm.seaify import seaify
+    from sea_arm.model import ROBOTS
+    from sea_arm.robot.seaify import seaify
 
     urdf = Path(ROBOTS["arm"].urdf)
     with pytest.raises(ConfigError, match="does not overwrite the input"):
@@ -369,8 +370,8 @@ def test_a_campaign_on_a_tls_cluster(tmp_path):
 def test_results_replace_only_what_sea_arm_wrote(tmp_path, monkeypatch):
     """A folder the results replace whole must be new, empty or sea-arm's own; never the folder
     the user stands in, nor one holding the run's input; a report goes to an .html file."""
-    from sea_arm.outputs import MARKER, check_out_folder
-    from sea_arm.report import _check_report_path
+    from sea_arm.io.outputs import MARKER, check_out_folder
+    from sea_arm.runner.report import _check_report_path
 
     mine = tmp_path / "mine"
     mine.mkdir()
@@ -396,7 +397,7 @@ def test_results_replace_only_what_sea_arm_wrote(tmp_path, monkeypatch):
 
 
 def test_a_comparison_replaces_the_last_one_whole(tmp_path):
-    from sea_arm.compare import compare
+    from sea_arm.runner.compare import compare
 
     out = tmp_path / "cmp"
     compare("bench-fixed", "controller", out)

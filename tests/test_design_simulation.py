@@ -7,11 +7,11 @@ import math
 import pytest
 import tomllib
 
+from sea_arm.actuator.spring import SpringModel, TabulatedSpringModel
 from sea_arm.cli import main
 from sea_arm.config import SpringConfig
 from sea_arm.errors import ConfigError
 from sea_arm.runner import build_config, run_scenario
-from sea_arm.spring import SpringModel, TabulatedSpringModel
 
 FIT_TOL = 0.02  # bench-stiffness fit vs the design's Ks, relative (the 2 %)
 TORQUE_TOL_NM = 1e-12

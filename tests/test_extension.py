@@ -12,13 +12,12 @@ import pybullet as pb
 import pybullet_data
 import pytest
 
-from sea_arm import attach, seaify
 from sea_arm.cli import main
 from sea_arm.config import ControllerConfig, ServoConfig, SpringConfig, default_config
 from sea_arm.errors import ModelError
-from sea_arm.model import RobotModel
-from sea_arm.presets import ROBOTS, URDF_DIR
-from sea_arm.seaify import PRESETS, SeaPreset
+from sea_arm.model import ROBOTS, URDF_DIR, RobotModel
+from sea_arm.robot import attach, seaify
+from sea_arm.robot.seaify import PRESETS, SeaPreset
 
 from .conftest import assert_gravity_agrees
 
@@ -292,8 +291,8 @@ def test_attach_api_errors_are_clear(tmp_path):
     import pybullet as pb
     import pybullet_data
 
-    from sea_arm import attach, seaify
     from sea_arm.errors import ConfigError, SeaArmError
+    from sea_arm.robot import attach, seaify
 
     urdf = tmp_path / "kuka_sea.urdf"
     kuka = f"{pybullet_data.getDataPath()}/kuka_iiwa/model.urdf"

@@ -7,9 +7,9 @@ from __future__ import annotations
 import pytest
 
 from sea_arm.campaign import FIDELITIES, World, draw_samples, read_rows, run_campaign, sample_config
-from sea_arm.population import peak_servo_load
-from sea_arm.presets import servo_max_torque_nm
+from sea_arm.catalogue import servo_max_torque_nm
 from sea_arm.runner import build_config
+from sea_arm.safety.criteria import peak_servo_load
 
 PEOPLE = 200
 SEED = 7
@@ -141,7 +141,7 @@ def test_the_settle_stop_alone_changes_no_peak_but_a_holding_servos_count_flips(
     stop leaves every verdict, deflection, contact force and recovery as it is; a servo's peak
     torque can only be higher in the whole run, by at most two encoder counts of its P loop (the
     counts it flips while holding in the rest, after the person has gone)."""
-    from sea_arm.simulation import Simulation
+    from sea_arm.world.simulation import Simulation
 
     _, fast = both
     summary = run_campaign("handshake", PEOPLE, SEED, tmp_path / "whole", workers=2,

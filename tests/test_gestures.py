@@ -9,7 +9,7 @@ import pytest
 from sea_arm.cli import main
 from sea_arm.runner import build_config, run_scenario
 from sea_arm.scenarios.social import handshake_trajectory, wave_trajectory
-from sea_arm.simulation import Simulation
+from sea_arm.world.simulation import Simulation
 
 HAND_TOL_M = 0.01  # the issue: palm within 1 cm of the handshake target, untouched
 
@@ -111,9 +111,8 @@ def test_too_fast_wave_is_refused(capsys):
 def test_the_shared_ik_solver_answers_as_a_fresh_one():
     """One placo solver per URDF (placo never frees one): a solve after others is bit-identical
     to a fresh solver's."""
-    from sea_arm.gestures import ArmIK, shared_arm_ik
-    from sea_arm.model import RobotModel
-    from sea_arm.presets import ROBOTS
+    from sea_arm.control.gestures import ArmIK, shared_arm_ik
+    from sea_arm.model import ROBOTS, RobotModel
 
     arm = ROBOTS["arm"]
     HANDSHAKE_SEED, wave_seed = arm.handshake_seed_rad, arm.wave_seed_rad

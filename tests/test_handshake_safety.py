@@ -7,14 +7,10 @@ import numpy as np
 import pytest
 
 from sea_arm import scenarios
-from sea_arm.population import (
-    TUG_CASE_MIN_N,
-    draw_people,
-    handshake_config,
-    peak_servo_load,
-    verdict,
-)
+from sea_arm.campaign.samples import handshake_config
 from sea_arm.runner import build_config
+from sea_arm.safety.criteria import TUG_CASE_MIN_N, peak_servo_load, verdict
+from sea_arm.world.population import draw_people
 
 POPULATION = 50
 SEED = 2026

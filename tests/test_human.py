@@ -9,8 +9,8 @@ import pybullet as pb
 import pytest
 
 from sea_arm.config import default_config
-from sea_arm.human import BumpBody, HandCoupling, pull_profile, ramp_weight, shake_motion
-from sea_arm.simulation import Simulation
+from sea_arm.world.human import BumpBody, HandCoupling, pull_profile, ramp_weight, shake_motion
+from sea_arm.world.simulation import Simulation
 
 
 def coupling(**changes):

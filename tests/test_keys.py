@@ -11,8 +11,8 @@ import pytest
 from sea_arm import scenarios
 from sea_arm.cli import main
 from sea_arm.config import to_dict
+from sea_arm.config.keys import describe, flatten
 from sea_arm.errors import ConfigError
-from sea_arm.keys import describe, flatten
 from sea_arm.runner import build_config
 
 NAMES = [s.name for s in scenarios.all_scenarios()]
@@ -22,7 +22,7 @@ NAMES = [s.name for s in scenarios.all_scenarios()]
 def test_every_key_of_every_scenario_is_described_with_a_range(name):
     for key, value in flatten(to_dict(build_config(name))).items():
         d = describe(key)
-        assert d is not None, f"{name}: {key} has no description in sea_arm/keys.py"
+        assert d is not None, f"{name}: {key} has no description in sea_arm/config/keys.py"
         numeric = isinstance(value, (int, float, list)) and not isinstance(value, bool)
         if numeric:
             assert d.unit and d.range_text(), f"{name}: {key} needs a unit and a range"

@@ -7,9 +7,10 @@ import math
 import pybullet as pb
 import pytest
 
-from sea_arm.config import ConfigError, LogConfig, PhysicsConfig
+from sea_arm.config import LogConfig, PhysicsConfig
+from sea_arm.errors import ConfigError
 from sea_arm.runner import build_config, run_scenario
-from sea_arm.simulation import AxisTorque, Recorder, Simulation
+from sea_arm.world.simulation import AxisTorque, Recorder, Simulation
 
 from .conftest import config_for
 

@@ -1,4 +1,4 @@
-"""ISO/TS 15066 power and force limiting (``sea_arm.pfl``, ``sea-arm pfl``).
+"""ISO/TS 15066 power and force limiting (``sea_arm.safety.pfl``, ``sea-arm pfl``).
 
 Effective masses are checked against a closed form (a single link: I / r^2 along the tangent),
 against MuJoCo's own mass matrix and Jacobians, and against the theorem that holding coordinates
@@ -18,15 +18,15 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from sea_arm.catalogue import DYNAMIXEL
 from sea_arm.config import default_config
-from sea_arm.model import RobotModel
-from sea_arm.pfl import REGIONS, ContactInertia, gesture_speeds, permissible_speed_m_s
-from sea_arm.pfl.body_model import reduced_mass_kg, transferred_energy_j
-from sea_arm.pfl.effective_mass import LIMITS, reflected_inertias
-from sea_arm.pfl.gesture import contact_summary, moving_links
-from sea_arm.pfl.surface import outer_points
-from sea_arm.presets import DYNAMIXEL, ROBOTS
-from sea_arm.verdict import judge, pfl_failures
+from sea_arm.model import ROBOTS, RobotModel
+from sea_arm.safety.pfl import REGIONS, ContactInertia, gesture_speeds, permissible_speed_m_s
+from sea_arm.safety.pfl.body_model import reduced_mass_kg, transferred_energy_j
+from sea_arm.safety.pfl.effective_mass import LIMITS, reflected_inertias
+from sea_arm.safety.pfl.gesture import contact_summary, moving_links
+from sea_arm.safety.pfl.surface import outer_points
+from sea_arm.safety.verdict import judge, pfl_failures
 
 ROOT = Path(__file__).resolve().parents[1]
 CLOSED_FORM_REL = 1e-9  # effective mass vs closed form / MuJoCo, relative [-]
@@ -164,7 +164,7 @@ def test_sea_decoupled_effective_mass_is_never_above_rigid():
             _, jacobians = contact.point_jacobians(link, points)
             directions = rng.normal(size=(len(points), 3))
             directions /= np.linalg.norm(directions, axis=1, keepdims=True)
-            from sea_arm.pfl.effective_mass import effective_mass_along
+            from sea_arm.safety.pfl.effective_mass import effective_mass_along
 
             mass = {
                 lim: effective_mass_along(contact.mobility(jacobians, lim), directions)

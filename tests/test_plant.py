@@ -10,7 +10,7 @@ import pytest
 
 from sea_arm.config import PlantConfig
 from sea_arm.runner import build_config, run_scenario
-from sea_arm.simulation import Simulation
+from sea_arm.world.simulation import Simulation
 
 from .conftest import config_for
 

@@ -2,7 +2,7 @@
 folder with the package installed, TOML blocks parse (a --config example builds a
 configuration), the `sea-arm ...` lines of shell blocks parse with the real parser, and the
 "Your own robot" walk-through runs line by line. `make docs` builds the guides strictly, and
-the keys page is what `python -m sea_arm.keys_doc` prints."""
+the keys page is what `python -m sea_arm.cli.keys_doc` prints."""
 
 from __future__ import annotations
 
@@ -119,10 +119,10 @@ def test_the_readme_is_short():
 
 
 def test_the_keys_page_is_generated_from_keys_py():
-    from sea_arm.keys_doc import page
+    from sea_arm.cli.keys_doc import page
 
     assert (ROOT / "docs" / "keys.md").read_text() == page(), (
-        "docs/keys.md is stale: python -m sea_arm.keys_doc > docs/keys.md"
+        "docs/keys.md is stale: python -m sea_arm.cli.keys_doc > docs/keys.md"
     )
 
 

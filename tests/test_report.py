@@ -58,7 +58,7 @@ def test_the_verdict_is_what_a_browser_shows_first(reports, tmp_path):
 
 
 def test_side_by_side_report_has_a_verdict_per_run(reports):
-    from sea_arm.report import write_report
+    from sea_arm.runner.report import write_report
 
     page = write_report([reports / "rigid-tug", reports / "hybrid"]).read_text()
     verdict = _verdict(page)
@@ -71,7 +71,7 @@ def test_an_untouched_gesture_has_nothing_to_recover_from(tmp_path):
 
     import tomllib
 
-    from sea_arm.verdict import judge
+    from sea_arm.safety.verdict import judge
 
     out = tmp_path / "wave"
     run_scenario("wave", build_config("wave"), out, replay=False)

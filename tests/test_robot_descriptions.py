@@ -2,7 +2,7 @@
 nothing like the built-in arm, ``sea-arm robot init`` and the model checks.
 
 The robots: a generated 5-DOF humanoid-style right arm (other joint names and axes, an MX-64
-shoulder and an MX-28 elbow SEA, :mod:`sea_arm.sample_robots`), and pybullet_data's KUKA iiwa and
+shoulder and an MX-28 elbow SEA, :mod:`sea_arm.model.samples`), and pybullet_data's KUKA iiwa and
 Franka Panda with P-series SEAs.
 """
 
@@ -21,17 +21,18 @@ import numpy as np
 import pybullet_data
 import pytest
 
-from sea_arm import scenarios, seaify
+from sea_arm import scenarios
 from sea_arm.campaign import run_campaign
 from sea_arm.config import default_config
-from sea_arm.description import load
 from sea_arm.errors import ConfigError, EstimatorWarning, ModelCheckWarning, SizingWarning
 from sea_arm.model import RobotModel
-from sea_arm.model_checks import model_problems
-from sea_arm.robot_init import init_robot
+from sea_arm.model.checks import model_problems
+from sea_arm.model.description import load
+from sea_arm.model.samples import HAND, JOINTS, humanoid_arm_urdf
+from sea_arm.robot import seaify
 from sea_arm.runner import build_config
+from sea_arm.runner.robot_init import init_robot
 from sea_arm.safety import palm_positions
-from sea_arm.sample_robots import HAND, JOINTS, humanoid_arm_urdf
 
 DATA = pybullet_data.getDataPath()
 SEA_ARM = [sys.executable, "-m", "sea_arm.cli"]
@@ -60,7 +61,7 @@ def humanoid(tmp_path_factory) -> Path:
 def test_the_built_in_robots_are_descriptions_with_the_former_defaults():
     """urdf/arm.robot.toml gives the arm the servos, springs and thresholds its preset had (the
     shoulder's spring is the paper's eq. 1 for its MX-64, damping Ks x 8 ms)."""
-    from sea_arm.presets import PAPER_KS_NM_PER_DEG, TPU_RETARDATION_TIME_S, eq1_ks_nm_per_deg
+    from sea_arm.catalogue import PAPER_KS_NM_PER_DEG, TPU_RETARDATION_TIME_S, eq1_ks_nm_per_deg
 
     config = default_config("arm")
     assert {n: s.model for n, s in config.servos.items()} == {
@@ -80,8 +81,8 @@ def test_the_built_in_robots_are_descriptions_with_the_former_defaults():
 def test_no_robot_is_special_cased_in_the_scenarios():
     """The social scenarios read the robot's description, never its name."""
     root = Path(__file__).resolve().parent.parent / "sea_arm"
-    for path in [root / "scenarios" / "social.py", root / "simulation.py", root / "runner.py",
-                 root / "envs" / "sea_env.py"]:  # fmt: skip
+    for path in [*(root / "scenarios").glob("social*.py"), root / "world" / "simulation.py",
+                 root / "runner" / "run.py", root / "envs" / "sea_env.py"]:  # fmt: skip
         text = path.read_text()
         assert '== "arm"' not in text and '"palm"' not in text, path.name
         assert '"shoulder_pitch"' not in text and '"elbow"' not in text, path.name
@@ -191,7 +192,7 @@ def test_a_link_without_inertial_is_named_by_every_entry_point(tmp_path):
     (1 kg) and Pinocchio (0 kg) each assume."""
     import pybullet as pb
 
-    from sea_arm import attach
+    from sea_arm.robot import attach
 
     urdf = humanoid_arm_urdf(tmp_path / "arm.urdf", inertial_less="r_wrist")
     expected = r"r_wrist.*PyBullet gives it 1 kg.*Pinocchio 0 kg"
@@ -232,7 +233,7 @@ def test_the_design_checks_worst_load_is_the_true_maximum_whatever_the_seed(huma
     the two joints that carry the elbow's load to 0.5 %, and neither it nor its angle moves
     with the seed."""
     from sea_arm.config import read_sea_toml
-    from sea_arm.sizing import check_design
+    from sea_arm.robot.sizing import check_design
 
     urdf = humanoid.parent / "arm_sea.urdf"
     model = RobotModel(urdf)

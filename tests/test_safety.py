@@ -9,7 +9,7 @@ import pytest
 
 from sea_arm.config import default_config
 from sea_arm.safety import iso15066, safety_metrics
-from sea_arm.simulation import Simulation
+from sea_arm.world.simulation import Simulation
 
 DT = 0.01
 
@@ -121,8 +121,8 @@ def test_recovery_time_from_the_palm_back_within_two_cm(robot):
 def test_a_run_that_ends_off_the_gesture_says_how_long_it_looked(robot):
     """Off the gesture at the last sample: no recovery; the verdict names the window when it is
     shorter than the limit (the arm may still have come back) and the limit when it is not."""
-    from sea_arm.population import RECOVERY_LIMIT_S, recovery_failure
-    from sea_arm.verdict import judge
+    from sea_arm.safety.criteria import RECOVERY_LIMIT_S, recovery_failure
+    from sea_arm.safety.verdict import judge
 
     log = synthetic_log(robot)  # released at 2.0 s, the log ends at 3.99 s
     log["elbow.motor_rad"][log["time_s"] >= 1.5] = math.radians(10.0)  # never back

@@ -11,11 +11,11 @@ import pybullet as pb
 import pybullet_data
 import pytest
 
-from sea_arm import attach, seaify
 from sea_arm.cli import main
 from sea_arm.config import read_sea_toml
 from sea_arm.errors import ConfigError, MeshWarning, ModelError, SeaArmError, SizingError
-from sea_arm.urdf_refs import resolve_mesh
+from sea_arm.model.urdf_refs import resolve_mesh
+from sea_arm.robot import attach, seaify
 
 DATA = pybullet_data.getDataPath()
 PANDA = os.path.join(DATA, "franka_panda", "panda.urdf")

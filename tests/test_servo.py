@@ -8,10 +8,10 @@ import math
 
 import pytest
 
+from sea_arm.actuator.servo import TICKS_PER_RAD, DynamixelServo
+from sea_arm.catalogue import DYNAMIXEL, eq1_stiffness_nm_per_deg
 from sea_arm.config import ControllerConfig, PhysicsConfig, ServoConfig
-from sea_arm.presets import DYNAMIXEL, eq1_stiffness_nm_per_deg
-from sea_arm.servo import TICKS_PER_RAD, DynamixelServo
-from sea_arm.simulation import AxisTorque, Simulation
+from sea_arm.world.simulation import AxisTorque, Simulation
 
 from .conftest import config_for
 

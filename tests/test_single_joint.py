@@ -7,10 +7,9 @@ import math
 import pytest
 
 from sea_arm.cli import main
-from sea_arm.compare import compare
-from sea_arm.model import RobotModel
-from sea_arm.presets import ROBOTS
+from sea_arm.model import ROBOTS, RobotModel
 from sea_arm.runner import build_config, run_scenario
+from sea_arm.runner.compare import compare
 
 SEAS = sorted(ROBOTS["arm"].default_ks_nm_per_deg)
 ROBOTS_MODEL = RobotModel(ROBOTS["arm"].urdf)

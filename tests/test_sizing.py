@@ -8,14 +8,14 @@ import math
 import numpy as np
 import pytest
 
-from sea_arm import seaify
+from sea_arm.actuator.spring import SpringModel
 from sea_arm.config import EstimatorConfig, ServoConfig, SpringConfig
-from sea_arm.controller import HybridInputs, HybridParams, HybridState, hybrid_step
-from sea_arm.estimator import QUIET_SHARE, InteractionEstimator, _filter_gains
+from sea_arm.control.hybrid import HybridInputs, HybridParams, HybridState, hybrid_step
 from sea_arm.model import RobotModel
-from sea_arm.seaify import SeaPreset
-from sea_arm.sizing import TARGET_DAMPING_RATIO, check_design, damping_for_ratio
-from sea_arm.spring import SpringModel
+from sea_arm.robot import seaify
+from sea_arm.robot.estimator import QUIET_SHARE, InteractionEstimator, _filter_gains
+from sea_arm.robot.seaify import SeaPreset
+from sea_arm.robot.sizing import TARGET_DAMPING_RATIO, check_design, damping_for_ratio
 
 G = 9.81  # [m/s^2]
 MASS, LENGTH, IYY = 0.8, 0.25, 2e-3  # the pendulum [kg, m, kg m^2]

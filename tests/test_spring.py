@@ -8,9 +8,9 @@ import math
 import pybullet as pb
 import pytest
 
+from sea_arm.actuator.spring import SpringModel
 from sea_arm.config import PhysicsConfig, SpringConfig
-from sea_arm.simulation import AxisTorque, Simulation
-from sea_arm.spring import SpringModel
+from sea_arm.world.simulation import AxisTorque, Simulation
 
 from .conftest import config_for
 

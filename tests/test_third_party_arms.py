@@ -22,9 +22,9 @@ import pybullet as pb
 import pybullet_data
 import pytest
 
-from sea_arm import attach, seaify
 from sea_arm.config import EstimatorConfig
 from sea_arm.errors import EstimatorWarning, ModelCheckWarning, SizingWarning
+from sea_arm.robot import attach, seaify
 
 # attach() repeats the model checks on the seaified xArm6: its two zeroed tensors (asserted once,
 # in the seaified fixture)

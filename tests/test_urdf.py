@@ -9,7 +9,7 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from sea_arm.presets import ROBOTS, URDF_DIR
+from sea_arm.model import ROBOTS, URDF_DIR
 
 from .conftest import assert_gravity_agrees, config_for, load
 
@@ -57,7 +57,7 @@ def test_gravity_torques_agree_at_random_configurations(client, robot_name):
 
 def test_random_servo_commands_for_one_second(capfd, robot_name):
     """mujoco_menagerie-style smoke test: seeded random goals, no NaN, no simulator warning."""
-    from sea_arm.simulation import Simulation
+    from sea_arm.world.simulation import Simulation
 
     capfd.readouterr()
     config = config_for(robot_name)

@@ -16,8 +16,7 @@ import pytest
 
 import sea_arm
 from sea_arm.cli import main
-from sea_arm.model import RobotModel
-from sea_arm.presets import ROBOTS
+from sea_arm.model import ROBOTS, RobotModel
 from sea_arm.runner import build_config, run_scenario
 from sea_arm.viz.scene import ARROW_M_PER_N, ARROW_MIN_M, SHELL_SHOWN, RunScene, urdf_visuals
 from tests.conftest import chromium_screenshot

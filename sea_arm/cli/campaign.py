@@ -9,7 +9,7 @@ from .common import _out_arg, _warning_lines
 
 
 def cmd_campaign(args) -> int:
-    from ..campaign import run_campaign
+    from ..campaign.run import run_campaign
 
     bar = None
 
@@ -90,7 +90,7 @@ def cmd_campaign(args) -> int:
 
 def add_parser(sub, names: list[str]) -> None:
     scenario_help = f"one of {', '.join(names)}"  # noqa: F841
-    from ..campaign import FIDELITIES
+    from ..campaign.run import FIDELITIES
 
     camp = sub.add_parser("campaign", help="Monte-Carlo safety campaign, resumable")
     camp.add_argument("scenario", choices=["handshake"], help="handshake")

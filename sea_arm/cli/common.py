@@ -62,7 +62,7 @@ def _out_arg(text: str) -> str:
 
 def _inputs(config_file, config) -> list[str]:
     """The files a run reads: its --config and the springs' designs and curves."""
-    from ..config import input_files
+    from ..config.build import input_files
 
     return ([str(config_file)] if config_file else []) + input_files(config)
 

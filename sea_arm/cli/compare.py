@@ -8,7 +8,7 @@ from .common import DEFAULT_RUNS, _out_arg, _progress_bar
 
 
 def cmd_compare(args) -> int:
-    from ..compare import compare, format_table
+    from ..runner.compare import compare, format_table
 
     out = Path(args.out) if args.out else DEFAULT_RUNS / f"compare-{args.scenario}-{args.by}"
     update, close = _progress_bar(f"compare {args.scenario}", not args.quiet)

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .. import scenarios
-from ..outputs import check_out_folder
+from ..io.outputs import check_out_folder
 from .common import DEFAULT_RUNS, _out_arg
 from .run import run_one
 

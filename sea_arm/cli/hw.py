@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from ..errors import ConfigError
-from ..outputs import can_create_in, check_out_folder
+from ..io.outputs import can_create_in, check_out_folder
 from .common import DEFAULT_RUNS, _inputs, _out_arg, _positive, _terminate
 from .run import _summary
 
@@ -36,7 +36,7 @@ def cmd_hw_run(args) -> int:
     """A bench scenario on the servos; the same results folder as a simulated run."""
     from ..hardware.run import run_on_hardware
     from ..hardware.session import HardwareLimitError
-    from ..runner import build_config
+    from ..runner.run import build_config
 
     config = build_config(args.scenario, args.config, args.set or [], args.seed)
     if config.robot != "bench":
@@ -66,7 +66,7 @@ def cmd_hw_run(args) -> int:
 def cmd_hw_check(args) -> int:
     """Bus, IDs, models, registers: read and compared, nothing written."""
     from ..hardware.check import check_bench
-    from ..runner import build_config
+    from ..runner.run import build_config
 
     config = build_config(args.scenario, args.config, args.set or [], None)
     report = check_bench(config, _hw_options(args))
@@ -90,7 +90,7 @@ def cmd_hw_emulate(args) -> int:
     import time
 
     from ..hardware.emulator import Emulator
-    from ..runner import build_config
+    from ..runner.run import build_config
 
     config = build_config(args.scenario, args.config, args.set or [], args.seed)
     faults = {}

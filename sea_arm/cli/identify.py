@@ -7,7 +7,7 @@ import math
 from pathlib import Path
 
 from ..errors import ConfigError
-from ..outputs import check_out_folder
+from ..io.outputs import check_out_folder
 from .common import DEFAULT_RUNS, _out_arg, _positive
 
 
@@ -17,7 +17,7 @@ def cmd_identify(args) -> int:
     from ..identify.procedure import identify
     from ..identify.recording import BenchFacts, read_recording
     from ..identify.report import plain, to_json, write
-    from ..outputs import staged_folder
+    from ..io.outputs import staged_folder
 
     if args.replicates < 10 or args.replicates > 10_000:
         raise ConfigError("--replicates", args.replicates, "an integer in 10..10000")

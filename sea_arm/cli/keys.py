@@ -14,8 +14,8 @@ def cmd_list(_args) -> int:
 
 
 def cmd_keys(args) -> int:
-    from ..keys import table
-    from ..runner import build_config
+    from ..config.keys import table
+    from ..runner.run import build_config
 
     rows = table(build_config(args.scenario, args.config, args.set or []))
     if args.json:

@@ -10,8 +10,8 @@ from .common import DEFAULT_RUNS, _out_arg, _progress_bar
 
 
 def cmd_pfl(args) -> int:
-    """ISO/TS 15066 power and force limiting of a social scenario (sea_arm.pfl.command)."""
-    from ..pfl import command
+    """ISO/TS 15066 power and force limiting of a social scenario (sea_arm.runner.pfl)."""
+    from ..runner import pfl as command
 
     out = Path(args.out) if args.out else DEFAULT_RUNS / f"pfl-{args.scenario}"
     plan = command.plan(args.scenario, args.set or [], args.seed, args.region, out,
@@ -29,7 +29,7 @@ def cmd_pfl(args) -> int:
             close()
     command.write(result, out)
     if args.json:
-        from ..runner import _jsonable
+        from ..runner.run import _jsonable
 
         print(json.dumps(_jsonable(result), indent=2))
     else:
@@ -40,7 +40,7 @@ def cmd_pfl(args) -> int:
 
 def _add_pfl_parser(sub) -> None:
     """``sea-arm pfl``'s options (one block, so that it merges beside other commands)."""
-    from ..pfl.body_model import REGION_NAMES
+    from ..safety.pfl.body_model import REGION_NAMES
 
     pfl_names = [s.name for s in scenarios.all_scenarios() if s.pfl is not None]
     pfl = sub.add_parser(

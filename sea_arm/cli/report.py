@@ -6,7 +6,7 @@ from .common import _out_arg
 
 
 def cmd_report(args) -> int:
-    from ..report import write_report
+    from ..runner.report import write_report
 
     path = write_report(args.runs, args.out)
     print(f"wrote {path}")

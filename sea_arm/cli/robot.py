@@ -7,12 +7,12 @@ import sys
 from pathlib import Path
 
 from ..errors import ConfigError
-from ..outputs import refuse_link
+from ..io.outputs import refuse_link
 from .common import _print_warnings
 
 
 def cmd_robot_init(args) -> int:
-    from ..robot_init import init_robot
+    from ..runner.robot_init import init_robot
 
     if args.seed < 0:
         raise ConfigError("--seed", args.seed, "an integer >= 0")
@@ -43,7 +43,7 @@ def cmd_robot_init(args) -> int:
 
 
 def cmd_robot_show(args) -> int:
-    from ..description import load
+    from ..model.description import load
 
     d = load(args.robot)
     print(f"robot {d.name}: {d.urdf}")

@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from ..errors import ConfigError
-from ..outputs import check_out_folder
+from ..io.outputs import check_out_folder
 from .common import DEFAULT_RUNS, _inputs, _out_arg, _positive, _progress_bar
 
 
@@ -15,7 +15,7 @@ def _numbers(metrics: dict) -> list[str]:
     lines = []
     for key, value in metrics.items():
         if key == "pfl" and isinstance(value, dict):
-            from ..pfl.command import summary_line
+            from ..runner.pfl import summary_line
 
             lines.append(summary_line(value))
             continue
@@ -37,7 +37,7 @@ def _summary(metrics: dict, out: Path) -> list[str]:
     """The verdict, a short table by joint and what to open (every number is in metrics.json)."""
     import tomllib
 
-    from ..verdict import judge
+    from ..safety.verdict import judge
 
     config = tomllib.loads((out / "config.toml").read_text())
     verdict = judge(metrics, config)
@@ -64,14 +64,14 @@ def _summary(metrics: dict, out: Path) -> list[str]:
         lines.append(f"  contact force {iso['peak_force_n']:.1f} N (ISO/TS 15066 {region} limit "
                      f"{limit:.0f} N)")  # fmt: skip
     if isinstance(metrics.get("pfl"), dict):
-        from ..pfl.command import summary_line
+        from ..runner.pfl import summary_line
 
         lines.append(summary_line(metrics["pfl"]))
     return lines
 
 
 def run_one(name: str, out: Path, config_file, sets, seed, quiet: bool, replay=True) -> dict:
-    from ..runner import build_config, run_scenario
+    from ..runner.run import build_config, run_scenario
 
     config = build_config(name, config_file, sets, seed)  # validates before any work
     check_out_folder(out, inputs=_inputs(config_file, config))
@@ -109,7 +109,7 @@ def cmd_run(args) -> int:
     if args.viz != "meshcat":
         _run(args, out)
         return 0
-    from ..runner import build_config
+    from ..runner.run import build_config
     from ..viz.live import LiveWindow, ViewerError
 
     config = build_config(args.scenario, args.config, args.set or [], args.seed)  # no server
@@ -145,7 +145,7 @@ def _live_view(out: Path, live, speed: float, hold_s: float | None) -> int:
     import numpy as np
     import tomllib
 
-    from ..description import load as load_description
+    from ..model.description import load as load_description
 
     robot = tomllib.loads((out / "config.toml").read_text())["robot"]
     log = dict(np.load(out / "log.npz"))

@@ -12,7 +12,7 @@ def cmd_seaify(args) -> int:
     import warnings
 
     from ..errors import SizingWarning
-    from ..seaify import DEFAULT_PRESET, seaify
+    from ..robot.seaify import DEFAULT_PRESET, seaify
 
     joints = {}
     for item in args.joint:
@@ -46,10 +46,10 @@ def cmd_seaify(args) -> int:
 def cmd_check(args) -> int:
     """The design check of a seaified URDF's SEAs: one line a joint; status 1 when one cannot
     hold its link."""
-    from ..config import read_sea_toml
-    from ..model import RobotModel
-    from ..seaify import check_urdf_file
-    from ..sizing import REFUSED, check_design
+    from ..config.build import read_sea_toml
+    from ..model.dynamics import RobotModel
+    from ..robot.seaify import check_urdf_file
+    from ..robot.sizing import REFUSED, check_design
 
     urdf = Path(args.urdf)
     if not (1 <= args.poses <= MAX_POSES):
@@ -70,7 +70,7 @@ def cmd_check(args) -> int:
     if missing:
         raise ConfigError("SEA_TOML", str(sea_toml),
                           f"servos and springs tables for {', '.join(missing)}")  # fmt: skip
-    from ..model_checks import model_problems
+    from ..model.checks import model_problems
 
     for line in model_problems(urdf):
         print(f"warning: {line}")
@@ -93,7 +93,7 @@ def add_parser(sub, names: list[str]) -> None:
         "the paper's), mx64-eq1, mx106-eq1, mx106-full, xm430-eq1, xm540-eq1, xh540-eq1, "
         "ph54-100-eq1, ph54-200-eq1, or a table of --presets",
     )
-    sea.add_argument("--presets", help="TOML file of presets (see sea_arm/seaify.py)")
+    sea.add_argument("--presets", help="TOML file of presets (see sea_arm/robot/seaify.py)")
     sea.add_argument("--out", type=_out_arg, required=True,
                      help="output URDF, in an existing folder (it is not created)")  # fmt: skip
     sea.add_argument("--force", action="store_true",

@@ -18,7 +18,7 @@ def cmd_validate(args) -> int:
     if not 500.0 <= args.rate_hz <= 20000.0:
         raise ConfigError("--rate-hz", args.rate_hz, "within 500-20000 Hz")
     if args.robot:
-        from ..description import load as load_description
+        from ..model.description import load as load_description
 
         load_description(args.robot).require_hand("validate --robot")
     results = run_validation(args.seed, args.poses, args.rate_hz, args.robot or "")

@@ -14,15 +14,9 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import DesignError
-from ..outputs import check_out_folder, staged_folder
+from ..io.outputs import check_out_folder, staged_folder
 from .fea import TorsionResult, analyse_torsion
-from .files import (
-    extrude_to_triangles,
-    write_curve_csv,
-    write_stl,
-    write_sweep_csv,
-    write_toml,
-)
+from .files import extrude_to_triangles, write_curve_csv, write_stl, write_sweep_csv, write_toml
 from .geometry import SpringGeometry
 from .material import Material
 from .mesh import mesh_spring_2d

@@ -3,7 +3,7 @@
 One environment step is one controller period (10 ms by default): the policy's action shifts the
 references the hybrid controllers track, the controllers (and their safety limits) run below it,
 and physics runs at 1 kHz. No second copy of the physics: the worlds are
-:class:`sea_arm.simulation.Simulation`, reset in place between episodes.
+:class:`sea_arm.world.simulation.Simulation`, reset in place between episodes.
 """
 
 from __future__ import annotations
@@ -17,16 +17,17 @@ import numpy as np
 import pybullet as pb
 from gymnasium import spaces
 
-from ..config import Config, merge
-from ..disturbance import Push, TipPush
+from ..config.build import merge
+from ..config.schema import Config
 from ..errors import SeaArmError
-from ..human import HandCoupling, pull_profile, shake_motion
-from ..peaks import SATURATION_FRACTION
-from ..population import RANGES, Person
-from ..runner import build_config
-from ..safety import ISO_QUASI_STATIC_N
+from ..robot.peaks import SATURATION_FRACTION
+from ..runner.run import build_config
+from ..safety.metrics import ISO_QUASI_STATIC_N
 from ..scenarios.social import handshake_trajectory, person_to_world, wave_trajectory
-from ..simulation import Simulation
+from ..world.disturbance import Push, TipPush
+from ..world.human import HandCoupling, pull_profile, shake_motion
+from ..world.population import RANGES, Person
+from ..world.simulation import Simulation
 
 FEATURES = ("arm_rad", "velocity_rad_s", "spring_rad", "tau_interaction_nm", "reference_rad",
             "mode")  # fmt: skip
@@ -331,7 +332,7 @@ def _uniform(rng, key):
 
 
 class HandshakeEnv(SeaArmEnv):
-    """The ``handshake`` scenario: reach, a person (drawn from ``sea_arm.population``'s ranges
+    """The ``handshake`` scenario: reach, a person (drawn from ``sea_arm.world.population``'s ranges
     with ``self.np_random``) grips, shakes and maybe tugs, release, return."""
 
     scenario = "handshake"

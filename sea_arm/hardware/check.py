@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from ..config import Config
+from ..config.schema import Config
 from .bus import BusError
 from .session import JOINT, BenchOnBus, HardwareOptions, Limits
 
@@ -35,8 +35,8 @@ def check_bench(config: Config, options: HardwareOptions) -> dict:
                              "spring_deg": math.degrees(reading.spring_rad),
                              "voltage_v": reading.voltage_v,
                              "temperature_c": reading.temperature_c}  # fmt: skip
-        from ..model import RobotModel
-        from ..presets import ROBOTS
+        from ..model.description import ROBOTS
+        from ..model.dynamics import RobotModel
 
         lower, upper = RobotModel(ROBOTS[JOINT].urdf).position_limits[f"{JOINT}_motor"]
         try:

@@ -13,7 +13,8 @@ Conversions (``ServoRegisters``), with what is ours rather than the e-manual's:
 
 - positions: 4096 ticks per revolution (both protocols); the joint's zero is at ``zero_tick``
   (the horn's mounting: 1024 puts the bench's -30..210 deg travel inside the 0..4095 range);
-- protocol 1.0 gains as in :mod:`sea_arm.servo` (Kp = P/8 per tick over 1023); protocol 2.0's
+- protocol 1.0 gains as in :mod:`sea_arm.actuator.servo` (Kp = P/8 per tick over 1023); protocol
+2.0's
   KPP = P/128 is mapped to the same duty per tick, so register P2 = 16 x P1 (our assumption: the
   e-manual gives each gain's scale, not that the two firmwares' outputs agree);
 - the torque cap: protocol 1.0's Torque Limit (0..1023 of the stall torque); protocol 2.0's

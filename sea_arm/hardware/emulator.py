@@ -4,12 +4,14 @@ sea-arm's own servo and spring models, so the hardware backend runs with no hard
 :class:`Emulator` opens a pty (``os.openpty``); its slave (``/dev/pts/N``) is the "serial port"
 the backend (dynamixel-sdk, pyserial) opens. Behind it:
 
-- the **bench** as :class:`~sea_arm.lumped.LumpedSea`: the servo's rotor (datasheet reflected
+- the **bench** as :class:`~sea_arm.actuator.lumped.LumpedSea`: the servo's rotor (datasheet
+reflected
   inertia plus the hub's), the spring (the configuration's, with the ``plant`` factors: the
   emulated hardware may differ from the belief), the output link (its inertia and gravity from
   the URDF through Pinocchio), the motor's joint limits; stepped at ``physics.rate_hz`` in wall
   time;
-- **the servo** (ID ``servo_id``): a :class:`~sea_arm.servo.DynamixelServo` whose P gain, torque
+- **the servo** (ID ``servo_id``): a :class:`~sea_arm.actuator.servo.DynamixelServo` whose P gain,
+torque
   cap, goal and Torque Enable are its control-table registers (:mod:`.control_table`), which
   report its position, speed, load, voltage and temperature; with Torque Enable 0 it gives no
   torque;
@@ -43,12 +45,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import Config, ServoConfig
-from ..lumped import LumpedSea, sinusoidal_gravity
-from ..model import RobotModel
-from ..presets import DYNAMIXEL, ROBOTS
-from ..servo import DynamixelServo
-from ..spring import SpringModel
+from ..actuator.lumped import LumpedSea, sinusoidal_gravity
+from ..actuator.servo import DynamixelServo
+from ..actuator.spring import SpringModel
+from ..catalogue.dynamixel import DYNAMIXEL
+from ..config.schema import Config, ServoConfig
+from ..model.description import ROBOTS
+from ..model.dynamics import RobotModel
 from . import protocol as p
 from .control_table import (
     DEFAULT_ZERO_TICK,
@@ -215,7 +218,7 @@ class Emulator:
             if getattr(params, "push_kind", "force") != "force":
                 raise ValueError("the emulator's person pushes as a force source only "
                                  "(scenario.push_kind = force)")  # fmt: skip
-            from ..disturbance import pushes_from_lists
+            from ..world.disturbance import pushes_from_lists
 
             self.pushes = pushes_from_lists(
                 "scenario", params.push_start_s, params.push_rise_s, params.push_hold_s,

@@ -3,8 +3,8 @@
 The controller is the simulation's, object for object: a :class:`~sea_arm.robot.SeaRobot` built
 from the same configuration (on a private PyBullet client that is never stepped: it holds the
 Pinocchio model, the believed spring and servo, the estimator and each joint's
-:class:`~sea_arm.controller.HybridParams`) gives the interaction estimate and the gravity
-feedforward, and :func:`~sea_arm.controller.hybrid_step` the goal, once per controller period,
+:class:`~sea_arm.control.hybrid.HybridParams`) gives the interaction estimate and the gravity
+feedforward, and :func:`~sea_arm.control.hybrid.hybrid_step` the goal, once per controller period,
 from the bus's readings instead of PyBullet's. The run:
 
 1. opens the bus, checks the servo's and the encoder's IDs and models, writes the P gain and
@@ -29,12 +29,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config import Config, dump_toml
-from ..controller import HybridInputs, HybridState, hybrid_step
+from ..config.build import dump_toml
+from ..config.schema import Config
+from ..control.hybrid import HybridInputs, HybridState, hybrid_step
+from ..control.trajectory import minimum_jerk
 from ..errors import ConfigError
-from ..feedforward import FEEDFORWARD_ITERATIONS
-from ..outputs import staged_folder
-from ..trajectory import minimum_jerk
+from ..io.outputs import staged_folder
+from ..robot.feedforward import FEEDFORWARD_ITERATIONS
 from .bus import BusError
 from .guard import TorqueGuard
 from .session import JOINT, BenchOnBus, HardwareLimitError, HardwareOptions, Limits
@@ -67,7 +68,7 @@ def run_on_hardware(scenario: str, config: Config, out: Path, options: HardwareO
     tripped run, ``KeyboardInterrupt`` after those of an interrupted one."""
     if scenario not in SCENARIOS:
         raise ConfigError("SCENARIO", scenario, f"a bench scenario: {', '.join(SCENARIOS)}")
-    from ..simulation import Simulation
+    from ..world.simulation import Simulation
 
     out = Path(out)
     with staged_folder(out) as stage, Simulation(config) as brain_world:
@@ -207,8 +208,8 @@ LOG_KEYS = ("time_s", "controller_tick", f"{JOINT}.arm_rad", f"{JOINT}.motor_rad
 
 
 def _write(scenario, config, options, result, stage: Path, title: str) -> dict:
-    from ..figures import stamp
-    from ..runner import _jsonable
+    from ..io.figures import stamp
+    from ..runner.run import _jsonable
 
     rows = result["rows"]
     log = {k: np.array([row[i] for row in rows], dtype=float) for i, k in enumerate(LOG_KEYS)}
@@ -246,7 +247,7 @@ def _write(scenario, config, options, result, stage: Path, title: str) -> dict:
 
         plt.close(figure)
     try:
-        from ..report import write_report
+        from ..runner.report import write_report
 
         write_report([stage], titles=[title])
     except Exception as err:  # the results are written: say what failed
@@ -297,7 +298,7 @@ def _metrics(scenario: str, config: Config, log: dict) -> dict:
     ref_mod = log[f"{j}.reference_modified_rad"]
     tracked = t >= p.skip_s
     if scenario == "bench-sine":
-        from ..presets import DYNAMIXEL
+        from ..catalogue.dynamixel import DYNAMIXEL
         from ..scenarios.bench import _sine
 
         servo = config.servos[j]

@@ -20,9 +20,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..config import Config
+from ..catalogue.dynamixel import DYNAMIXEL
+from ..config.schema import Config
 from ..errors import ConfigError, SeaArmError
-from ..presets import DYNAMIXEL
 from .bus import BusError, DynamixelBus
 from .control_table import ENCODER_MODEL_NUMBER, MODEL_NAMES, TABLES, ServoRegisters, signed
 from .encoders import SerialLineEncoder, parse_source

@@ -27,8 +27,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from ..catalogue.dynamixel import DYNAMIXEL, REGISTER_FULL_SCALE, TICKS_PER_REV
 from ..errors import SeaArmError
-from ..presets import DYNAMIXEL, REGISTER_FULL_SCALE, TICKS_PER_REV
 from .windows import Hold
 
 CONFIDENCE = 0.95

@@ -3,8 +3,8 @@
 The fits are independent where they can be (Ks and the servo's holding stiffness from the same
 holds, the cap from the load test), and the damping uses Ks. What a recording cannot give is
 listed in ``missing`` with what to record for it, never guessed. The identified model is then
-run over the recording's own goals and hung torques (:mod:`sea_arm.lumped`: the servo's rotor
-with the datasheet's reflected inertia, the output with the ring-down's inertia) so the figure
+run over the recording's own goals and hung torques (:mod:`sea_arm.actuator.lumped`: the servo's
+rotor with the datasheet's reflected inertia, the output with the ring-down's inertia) so the figure
 and ``replay_rms`` show how well it reproduces what was measured.
 """
 
@@ -15,11 +15,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..config import ServoConfig
-from ..lumped import LumpedSea
-from ..presets import DYNAMIXEL, REGISTER_FULL_SCALE
-from ..servo import DynamixelServo
-from ..spring import SpringModel
+from ..actuator.lumped import LumpedSea
+from ..actuator.servo import DynamixelServo
+from ..actuator.spring import SpringModel
+from ..catalogue.dynamixel import DYNAMIXEL, REGISTER_FULL_SCALE
+from ..config.schema import ServoConfig
 from .fits import (
     Estimate,
     MissingDataError,

@@ -179,7 +179,7 @@ def figure(ident: Identification):
     torque-deflection line, and the first ring-down."""
     import matplotlib.pyplot as plt
 
-    from ..figures import legend_beside
+    from ..io.figures import legend_beside
 
     rec = ident.recording
     fig = plt.figure(figsize=(11, 7.5))

@@ -28,7 +28,7 @@ class Scenario:
     # single-joint mode: (SEA joint name) -> config overrides for running on that arm joint;
     # None: the scenario has no single-joint mode
     single_joint_defaults: Callable[[str], dict] | None = None
-    # power and force limiting (sea_arm.pfl.PflSpec): the body regions the scenario can meet,
+    # power and force limiting (sea_arm.safety.pfl.PflSpec): the body regions the scenario can meet,
     # its contact and its time scale; None: no PFL analysis (``sea-arm pfl`` refuses it)
     pfl: Any = None
     # the scenario runs on any robot description with a hand (``robot = "PATH/robot.toml"``),

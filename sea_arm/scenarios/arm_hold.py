@@ -13,10 +13,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import Config, _check
+from ..config.schema import Config, _check
+from ..control.trajectory import WaypointTrajectory
 from ..errors import SeaArmError
-from ..simulation import PointForce, Recorder, Simulation
-from ..trajectory import WaypointTrajectory
+from ..world.simulation import PointForce, Recorder, Simulation
 from . import Scenario, ScenarioResult, register
 
 SERVO_LOAD_FRACTION = 0.7  # the paper's safety factor on the servo's maximum torque

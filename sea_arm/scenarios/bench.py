@@ -14,11 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import Config, _check
-from ..disturbance import PUSH_KINDS, TipPush, pushes_from_lists
-from ..figures import legend_beside, shade_compensation
-from ..simulation import Recorder, Simulation
-from ..trajectory import minimum_jerk
+from ..config.schema import Config, _check
+from ..control.trajectory import minimum_jerk
+from ..io.figures import legend_beside, shade_compensation
+from ..world.disturbance import PUSH_KINDS, TipPush, pushes_from_lists
+from ..world.simulation import Recorder, Simulation
 from . import Scenario, ScenarioResult, register
 from .subject import (
     fixed_defaults,

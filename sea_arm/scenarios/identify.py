@@ -35,8 +35,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import Config, _check
-from ..simulation import AxisTorque, Recorder, Simulation
+from ..config.schema import Config, _check
+from ..world.simulation import AxisTorque, Recorder, Simulation
 from . import Scenario, ScenarioResult, register
 
 JOINT = "bench"
@@ -280,7 +280,7 @@ def run_identify(config: Config, progress=None) -> ScenarioResult:
 def _figure(log, p: IdentifyParams):
     import matplotlib.pyplot as plt
 
-    from ..figures import legend_beside
+    from ..io.figures import legend_beside
 
     t = log["time_s"]
     fig, axes = plt.subplots(3, 1, figsize=(9, 6.5), sharex=True)

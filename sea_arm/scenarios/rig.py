@@ -15,9 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import Config, _check
-from ..presets import eq1_stiffness_nm_per_deg
-from ..simulation import AxisTorque, Recorder, Simulation
+from ..catalogue.paper import eq1_stiffness_nm_per_deg
+from ..config.schema import Config, _check
+from ..world.simulation import AxisTorque, Recorder, Simulation
 from . import Scenario, ScenarioResult, register
 from .subject import held_joint_motion, static_defaults, subject_of
 

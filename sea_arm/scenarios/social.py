@@ -12,28 +12,38 @@ Defaults and their sources:
 - the bump: a lower-arm capsule with the ISO/TS 15066 effective mass 2 kg and spring constant
   40 N/mm;
 - the wave: about 1 Hz, three cycles (a modelling choice for a friendly wave);
-- power and force limiting (:mod:`sea_arm.pfl`, the ``pfl`` metrics): the body regions each
+- power and force limiting (:mod:`sea_arm.safety.pfl`, the ``pfl`` metrics): the body regions each
   scenario's person can meet are a modelling choice: a handshake meets the person's hand and
   lower arm, a wave a person standing in front of it (hand, lower and upper arm, chest). No
   scenario declares the face: ISO/TS 15066 allows no transient contact with it, so power and
   force limiting can never clear a gesture near a face (``sea-arm pfl SCENARIO --region face``
-  shows the rule failing); such a gesture needs to keep clear of it.
-"""
+  shows the rule failing); such a gesture needs to keep clear of it."""
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import Config, _check
-from ..gestures import IK_TOLERANCE_M, GestureTrajectory, check_speeds, shared_arm_ik
-from ..human import ZERO, BumpBody, HandCoupling, hand_tug, pull_profile, shake_motion
-from ..pfl import PflSpec, pfl_metrics
-from ..safety import ISO_BODY_MODEL, RECOVERY_BAND_M, RELEASE_SETTLE_S, safety_metrics
-from ..simulation import Recorder, Simulation
+from ..config.schema import Config
+from ..control.gestures import IK_TOLERANCE_M, GestureTrajectory, check_speeds, shared_arm_ik
+from ..safety.metrics import RECOVERY_BAND_M, RELEASE_SETTLE_S, safety_metrics
+from ..safety.pfl import pfl_metrics
+from ..world.human import ZERO, BumpBody, HandCoupling, hand_tug, pull_profile, shake_motion
+from ..world.simulation import Recorder, Simulation
 from . import Scenario, ScenarioResult, register
+from .social_figure import _figure
+from .social_params import (
+    HANDSHAKE_NOMINAL_PFL,
+    HANDSHAKE_PFL,
+    WAVE_BUMP_PFL,
+    WAVE_HOLD_PFL,
+    WAVE_PFL,
+    HandshakeParams,
+    HandshakeTugParams,
+    WaveParams,
+    pfl_spec,
+)
 
 # At gesture speed the shoulder's inertial torque reads as a push with a gravity-only estimate
 # (0.60 N m in the untouched wave: 5 false switches at a 0.5 N m threshold). The estimator's
@@ -41,183 +51,11 @@ from . import Scenario, ScenarioResult, register
 # the untouched handshake to 0.54 N m (at 10 Hz the differentiated encoder noise is larger than
 # the effect); the shoulder's threshold is 0.7 N m (presets.py).
 ARM_DEFAULTS = {"estimator": {"inertial": True, "velocity_filter_hz": 5.0}}
-
 # The robot's rest pose, IK seeds, grasp frame, forearm grip, targets and where the person
-# stands come from its description (robot.toml, sea_arm.description): urdf/arm.robot.toml for
+# stands come from its description (robot.toml, sea_arm.model.description): urdf/arm.robot.toml for
 # the built-in arm.
 
 WAVE_SIDE_TOLERANCE = 0.2  # a wave's side reached within this share of side_m (see below)
-
-# physical ranges of the person's parameters (refused outside them)
-GRIP_STIFFNESS_RANGE = (100.0, 3000.0)  # [N/m]
-GRIP_DAMPING_RANGE = (1.0, 80.0)  # [N s/m]
-SHAKE_FREQUENCY_RANGE = (0.5, 8.0)  # [Hz]
-SHAKE_AMPLITUDE_RANGE = (0.0, 0.10)  # [m]
-TUG_FORCE_MAX_N = 100.0
-TUG_KINDS = ("force", "hand")
-
-
-def _in(key, value, bounds, unit):
-    _check(
-        bounds[0] <= value <= bounds[1],
-        key,
-        value,
-        f"within the physical range {bounds[0]}-{bounds[1]} {unit}",
-    )
-
-
-@dataclass(frozen=True)
-class PersonParams:
-    grip_stiffness_n_per_m: float = 400.0
-    grip_damping_n_s_per_m: float = 15.0
-    grasp_s: float = 0.15  # grip ramp [s] (modelling choice)
-    release_s: float = 0.15
-
-    def check_person(self):
-        _in("grip_stiffness_n_per_m", self.grip_stiffness_n_per_m, GRIP_STIFFNESS_RANGE, "N/m")
-        _in("grip_damping_n_s_per_m", self.grip_damping_n_s_per_m, GRIP_DAMPING_RANGE, "N s/m")
-        for name in ("grasp_s", "release_s"):
-            _check(getattr(self, name) > 0, name, getattr(self, name), "must be > 0")
-
-
-@dataclass(frozen=True)
-class HandshakeParams(PersonParams):
-    target_m: tuple[float, float, float] = (0.30, -0.20, 0.85)  # palm, world [m]
-    reach_s: float = 0.92
-    pre_contact_s: float = 0.3  # the robot holds the pose before the person grips [s]
-    contact_s: float = 1.96
-    return_s: float = 0.75
-    # after the return; recovery is measured here: with return_s, 3.25 s after the release, past
-    # the 3 s the verdict allows for the return to the gesture (population.RECOVERY_LIMIT_S) [s]
-    rest_s: float = 2.5
-    # > 0: the run ends once the arm has been settled this long in the rest (SettleStop); the
-    # campaigns' fast fidelity uses it [s]
-    settle_stop_s: float = 0.0
-    shake_frequency_hz: float = 4.0
-    shake_amplitude_m: float = 0.02
-    shake_duration_s: float = 1.3
-    shake_delay_s: float = 0.25  # from the grip to the start of the shake [s]
-    # the person's axes (person_frame: x towards the person, z up; the built-in arm's are the
-    # world's) [N]
-    tug_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    tug_start_s: float = 0.4  # after the grip [s]
-    tug_rise_s: float = 0.2
-    tug_hold_s: float = 0.6
-    tug_release_s: float = 0.2
-    # "force": the tug is a force source, whatever the arm does (the worst case); "hand": the
-    # person's hand moves towards where the tug would take a rigid arm (tug / grip stiffness)
-    # and pulls through its impedance, so an arm that yields feels less
-    tug_kind: str = "force"
-
-    def __post_init__(self):
-        self.check_person()
-        _check(self.tug_kind in TUG_KINDS, "tug_kind", self.tug_kind, "force or hand")
-        for name in ("reach_s", "contact_s", "return_s", "tug_rise_s", "tug_release_s"):
-            _check(getattr(self, name) > 0, name, getattr(self, name), "must be > 0")
-        for name in ("pre_contact_s", "rest_s", "shake_delay_s", "tug_start_s", "tug_hold_s",
-                     "settle_stop_s"):  # fmt: skip
-            _check(getattr(self, name) >= 0, name, getattr(self, name), "must be >= 0")
-        _in("shake_frequency_hz", self.shake_frequency_hz, SHAKE_FREQUENCY_RANGE, "Hz")
-        _in("shake_amplitude_m", self.shake_amplitude_m, SHAKE_AMPLITUDE_RANGE, "m")
-        _check(
-            self.shake_delay_s + self.shake_duration_s <= self.contact_s,
-            "shake_duration_s",
-            self.shake_duration_s,
-            "so that shake_delay_s + shake_duration_s <= contact_s",
-        )
-        _check(
-            math.dist(self.tug_force_n, (0, 0, 0)) <= TUG_FORCE_MAX_N,
-            "tug_force_n",
-            list(self.tug_force_n),
-            f"at most {TUG_FORCE_MAX_N} N (a person's pull)",
-        )
-        end = self.tug_start_s + self.tug_rise_s + self.tug_hold_s + self.tug_release_s
-        _check(
-            end <= self.contact_s or not any(self.tug_force_n),
-            "tug_start_s",
-            self.tug_start_s,
-            "so that the tug ends within contact_s",
-        )
-
-
-@dataclass(frozen=True)
-class HandshakeTugParams(HandshakeParams):
-    # a firm pull towards the person and down, 5.8 N: about 1.3 N m at the elbow, six times its
-    # threshold and more than its MX-28 can hold (the rigid arm's elbow servo saturates)
-    tug_force_n: tuple[float, float, float] = (5.0, 0.0, -3.0)
-
-
-@dataclass(frozen=True)
-class WaveParams(PersonParams):
-    center_m: tuple[float, float, float] = (0.12, -0.34, 1.25)  # raised palm, world [m]
-    side_m: float = 0.05  # palm excursion to each side [m]
-    frequency_hz: float = 1.0
-    cycles: int = 3
-    raise_s: float = 1.2
-    lower_s: float = 1.2
-    rest_s: float = 2.0
-    # the person: "hold" grabs the forearm, "bump" knocks into it, "" nobody
-    hold_start_s: float = 1.0  # after the wave starts [s]
-    hold_duration_s: float = 1.0
-    bump_at_s: float = 1.0  # when the bump reaches the forearm, after the wave starts [s]:
-    # mid-swing, where the forearm moves fastest
-    bump_speed_m_s: float = 0.5  # the person's arm [m/s]
-    bump_mass_kg: float = ISO_BODY_MODEL["lower arm"][1]
-    bump_stiffness_n_per_m: float = ISO_BODY_MODEL["lower arm"][0]
-
-    def __post_init__(self):
-        self.check_person()
-        _check(0 < self.side_m <= 0.15, "side_m", self.side_m, "in (0, 0.15] m")
-        _check(self.cycles >= 1, "cycles", self.cycles, "an integer >= 1")
-        _in("frequency_hz", self.frequency_hz, (0.1, 3.0), "Hz")
-        for name in ("raise_s", "lower_s", "hold_duration_s"):
-            _check(getattr(self, name) > 0, name, getattr(self, name), "must be > 0")
-        _in("bump_speed_m_s", self.bump_speed_m_s, (0.0, 3.0), "m/s")
-        _in("bump_mass_kg", self.bump_mass_kg, (0.1, 40.0), "kg")
-        _check(
-            self.bump_stiffness_n_per_m > 0,
-            "bump_stiffness_n_per_m",
-            self.bump_stiffness_n_per_m,
-            "must be > 0",
-        )
-
-
-def _handshake_slowed(p: HandshakeParams, scale: float) -> dict[str, float]:
-    """The robot's reach and return with every speed x ``scale``; the person's grip, shake and
-    tug keep their own timing (the arm is held still while gripped)."""
-    return {"reach_s": p.reach_s / scale, "return_s": p.return_s / scale}
-
-
-def _wave_slowed(p: WaveParams, scale: float) -> dict[str, float]:
-    """The wave with every speed x ``scale`` (its moves longer, its frequency lower, the same
-    poses); the person's hold or bump comes at the same phase of the wave."""
-    return {
-        "raise_s": p.raise_s / scale,
-        "lower_s": p.lower_s / scale,
-        "frequency_hz": p.frequency_hz * scale,
-        "hold_start_s": p.hold_start_s / scale,
-        "bump_at_s": p.bump_at_s / scale,
-    }
-
-
-HANDSHAKE_REGIONS = ("hand", "lower_arm")
-WAVE_REGIONS = ("hand", "lower_arm", "upper_arm", "chest")
-# the built-in arm's regions; a robot description's [regions] replace them (pfl_spec)
-HANDSHAKE_PFL = PflSpec(HANDSHAKE_REGIONS, "hand", False, _handshake_slowed, "handshake")  # grip
-HANDSHAKE_NOMINAL_PFL = PflSpec(HANDSHAKE_REGIONS, None, False, _handshake_slowed, "handshake")
-WAVE_PFL = PflSpec(WAVE_REGIONS, None, False, _wave_slowed, "wave")
-WAVE_HOLD_PFL = PflSpec(WAVE_REGIONS, "lower_arm", False, _wave_slowed, "wave")  # a held forearm
-WAVE_BUMP_PFL = PflSpec(WAVE_REGIONS, "lower_arm", True, _wave_slowed, "wave")  # an impact
-
-
-def pfl_spec(spec: PflSpec, description) -> PflSpec:
-    """``spec`` with the body regions ``description`` says its gesture can meet."""
-    regions = description.regions.get(spec.gesture)
-    if not regions or tuple(regions) == spec.regions:
-        return spec
-    import dataclasses
-
-    return dataclasses.replace(spec, regions=tuple(regions))
 
 
 def _rest(sim: Simulation) -> dict[str, float]:
@@ -316,7 +154,7 @@ def _run(config: Config, progress, build, person, region, grip_key=None, pfl=Non
 def simulate(sim: Simulation, trajectory, person, region, grip_key=None, progress=None, pfl=None):
     """Run ``trajectory`` with ``person`` in ``sim`` (reset first: a world can be reused) and
     return the result with :mod:`sea_arm.safety`'s metrics, and with ``pfl`` (a
-    :class:`~sea_arm.pfl.PflSpec`) the power-and-force-limiting table and figure."""
+    :class:`~sea_arm.safety.pfl.PflSpec`) the power-and-force-limiting table and figure."""
     recorder = start(sim, trajectory, person)
     total = gesture_steps(sim, trajectory)
     stop = settle_stop(sim, trajectory)
@@ -428,7 +266,7 @@ def finish(sim: Simulation, trajectory, recorder, region, grip_key=None, pfl=Non
         metrics["pfl"] = table
 
         def pfl_png():
-            from ..pfl.figure import pfl_figure
+            from ..safety.pfl.figure import pfl_figure
 
             return pfl_figure(speeds, summary=table["by_region"])
 
@@ -532,71 +370,6 @@ def _bump_person(sim, p: WaveParams, trajectory):
         k,
         damping,
     )
-
-
-def _figure(log, robot, metrics, config):
-    """The safety question over time: the estimate against each SEA's own threshold (with its
-    compensation shaded), each servo's torque against its cap, each spring's deflection against
-    its design limit, and the contact force."""
-    import matplotlib.pyplot as plt
-
-    from ..figures import legend_beside, shade_compensation
-
-    t = log["time_s"]
-    rigid = config.controller.mode == "rigid"
-    rows = 3 if rigid else 4
-    fig, axes = plt.subplots(rows, 1, figsize=(9.5, 2.1 * rows + 0.6), sharex=True)
-    colours = dict(zip(robot.servo_names, plt.rcParams["axes.prop_cycle"].by_key()["color"],
-                       strict=False))  # fmt: skip
-    k = 0
-    if not rigid:  # a rigid arm has no spring, so no estimate: nothing to draw against tau0
-        ax = axes[k]
-        for name in robot.springs:
-            c, tau0 = colours[name], config.springs[name].tau0_nm
-            ax.plot(t, log[f"{name}.tau_interaction_nm"], color=c, lw=0.9,
-                    label=f"{name} estimate")  # fmt: skip
-            ax.axhline(tau0, color=c, ls="--", lw=0.8, label=f"{name} +-tau0 = {tau0:g} N m")
-            ax.axhline(-tau0, color=c, ls="--", lw=0.8)
-            shade_compensation(ax, t, log[f"{name}.mode"], c, f"{name} compensating")
-        ax.set_ylabel("interaction\nestimate [N m]")
-        ax.set_title("interaction torque estimate vs each joint's threshold", fontsize=9)
-        legend_beside(ax)
-        k += 1
-    ax = axes[k]
-    for name in robot.servo_names:
-        cap = robot.servos[name].max_torque_nm
-        ax.plot(t, np.abs(log[f"{name}.servo_torque_nm"]) / cap, color=colours[name], lw=0.9,
-                label=f"{name} (cap {cap:.2f} N m)")  # fmt: skip
-    ax.axhline(1.0, color="k", lw=1.2, label="Torque Limit cap")
-    ax.set_ylim(0, 1.15)
-    ax.set_ylabel("|servo torque|\n/ cap [-]")
-    ax.set_title("servo torque against its cap (100 Hz log; peaks in the report are per step)",
-                 fontsize=9)  # fmt: skip
-    legend_beside(ax)
-    k += 1
-    ax = axes[k]
-    if rigid:
-        ax.text(0.5, 0.5, "rigid: springs locked, no deflection", ha="center", va="center",
-                transform=ax.transAxes, fontsize=9, color="0.4")  # fmt: skip
-    for name in robot.springs if not rigid else ():
-        design = config.springs[name].design_deflection_deg
-        ax.plot(t, np.degrees(np.abs(log[f"{name}.spring_rad"])) / design, color=colours[name],
-                lw=0.9, label=f"{name} (design {design:g} deg)")  # fmt: skip
-    ax.axhline(1.0, color="k", lw=1.2, label="design deflection")
-    ax.set_ylim(0, 1.15)
-    ax.set_ylabel("|spring deflection|\n/ design [-]")
-    legend_beside(ax)
-    k += 1
-    ax = axes[k]
-    ax.plot(t, log.get("human.force_n", np.zeros_like(t)), color="tab:red", label="contact force")
-    iso = metrics["iso15066"]
-    ax.set_ylabel("contact\nforce [N]")
-    ax.set_xlabel("time [s]")
-    ax.set_title(f"peak {iso['peak_force_n']:.1f} N; ISO/TS 15066 {iso['body_region']} limit "
-                 f"{iso['quasi_static_limit_n']:.0f} N (off the scale)", fontsize=9)  # fmt: skip
-    legend_beside(ax)
-    fig.tight_layout(rect=(0, 0.02, 1, 1))
-    return fig
 
 
 def run_handshake(config, progress=None):

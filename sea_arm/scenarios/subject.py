@@ -10,9 +10,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import Config
-from ..model import RobotModel
-from ..presets import DYNAMIXEL, ROBOTS
+from ..catalogue.dynamixel import DYNAMIXEL
+from ..config.schema import Config
+from ..model.description import ROBOTS
+from ..model.dynamics import RobotModel
 
 SINGLE_JOINT_TIP = "palm"  # pushes act at the arm's distal link, the palm frame
 SINE_TOP_MARGIN_DEG = 15.0  # the sine tops out this far under the joint's upper limit
@@ -113,7 +114,7 @@ def fixed_defaults(joint: str) -> dict:
     A force source cannot be yielded from:
     at the bench's 90 deg the shoulder's gravity (1.27 N m) plus its push would need 2.6 N m, past
     the MX-64's 2.19 N m cap and the spring's stop."""
-    from ..config import SpringConfig
+    from ..config.schema import SpringConfig
 
     preset = ROBOTS["arm"]
     model = RobotModel(preset.urdf)

@@ -28,10 +28,10 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from ..config import default_config, merge
-from ..description import load as load_description
-from ..presets import DYNAMIXEL
-from ..simulation import AxisTorque, Simulation
+from ..catalogue.dynamixel import DYNAMIXEL
+from ..config.build import default_config, merge
+from ..model.description import load as load_description
+from ..world.simulation import AxisTorque, Simulation
 from .mujoco_model import REFERENCE_TIMESTEP_S, MujocoArm
 
 GRAVITY_BOUND_NM = 1e-9

@@ -25,7 +25,7 @@ from meshcat.animation import Animation
 from meshcat.servers.tree import SceneTree, find_node, walk
 from meshcat.servers.zmqserver import VIEWER_ROOT, create_command
 
-from ..model import RobotModel
+from ..model.dynamics import RobotModel
 
 ROOT = "sea_arm"
 COLOR_COMPENSATION = 0xE62619  # red: the SEA is in torque compensation

@@ -1,0 +1,183 @@
+"""Results folders that are written whole, never through a planted link, and never mixed.
+
+- :func:`staged_folder`: a run writes into a fresh temporary folder beside ``--out``; the old
+  results are replaced only when the new ones are complete, so a refused or failed run leaves
+  the folder exactly as it was and nothing of an earlier run lingers. Only a folder that is
+  new, empty or sea-arm's (:data:`MARKER`) is replaced; not the current folder or one above it,
+  nor one that holds the run's inputs (:func:`check_out_folder`, before any work).
+- :func:`write_atomic`: a file written to a temporary name and renamed over the old one (a
+  reader never sees half a file; a symlink in its place is replaced, its target untouched).
+- :func:`read_inside`: a file read only if it is a regular file inside its folder (a symlink to
+  ``/etc/passwd`` planted among a run's figures is refused, not embedded).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import stat
+import tempfile
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+
+from ..errors import ConfigError
+
+# Every folder :func:`staged_folder` writes holds this file: the next run into the folder may
+# replace it whole. A folder without it (and without the results of an earlier release, see
+# :data:`EARLIER_RESULTS`) is someone else's and is never replaced.
+MARKER = ".sea-arm"
+EARLIER_RESULTS = ("metrics.json", "compare.json", "identification.json", "spring.toml")
+
+
+def check_out_folder(
+    out: Path, key: str = "--out", inputs: Iterable[str | Path] = (), replaced: bool = True
+) -> None:
+    """Refuse, in one line, an output folder that cannot hold results: a symlink, an existing
+    file, or a path whose parent cannot be created. With ``replaced`` (the results replace the
+    folder whole, :func:`staged_folder`) also one that is the current folder or above it, one
+    that holds any of ``inputs`` (files the run reads), and one that holds files sea-arm did
+    not write."""
+    if out.is_symlink():
+        raise ConfigError(key, str(out), "a folder, not a symlink (results are never written "
+                          "through a link)")  # fmt: skip
+    if out.exists() and not out.is_dir():
+        raise ConfigError(key, str(out), "a folder (an existing file has this name)")
+    parent = out.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ConfigError(key, str(out), f"a folder that can be created ({err.strerror})") from None
+    if not os.access(parent, os.W_OK | os.X_OK) or not can_create_in(parent):
+        raise ConfigError(key, str(out), f"a folder in a writable place ({parent} is not)")
+    if replaced:
+        _check_replaceable(out, key, inputs)
+
+
+def _check_replaceable(out: Path, key: str, inputs: Iterable[str | Path]) -> None:
+    """The checks of a folder the results will replace whole (:func:`check_out_folder`)."""
+    where = out.resolve()
+    here = Path.cwd().resolve()
+    if where == here or where in here.parents:
+        raise ConfigError(key, str(out), "a folder other than the current one or one above it "
+                          "(the results replace their folder whole)")  # fmt: skip
+    for path in inputs:
+        if path and (Path(path).resolve() == where or where in Path(path).resolve().parents):
+            raise ConfigError(key, str(out), f"a folder that does not hold this run's input "
+                              f"{path} (the results replace their folder whole)")  # fmt: skip
+    if not out.is_dir():
+        return
+    entries = sorted(os.listdir(out))
+    ours = (out / MARKER).is_file() or any((out / name).is_file() for name in EARLIER_RESULTS)
+    if entries and not ours:
+        raise ConfigError(key, str(out), f"a new or empty folder, or results sea-arm wrote: it "
+                          f"holds {first_names(entries)}, which the results would replace "
+                          "(another --out, or empty it first)")  # fmt: skip
+
+
+def first_names(names: list[str], count: int = 3) -> str:
+    """The first ``count`` of ``names`` for a one-line error, "..." when there are more."""
+    return ", ".join(names[:count]) + (", ..." if len(names) > count else "")
+
+
+def umask() -> int:
+    """The process's umask (read from /proc where it can be, so that it is never changed)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("Umask:"):
+                return int(line.split()[1], 8)
+    except (OSError, ValueError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def file_mode() -> int:
+    """The mode of a file the user writes (0644 under umask 022), not mkstemp's 0600."""
+    return 0o666 & ~umask()
+
+
+def folder_mode() -> int:
+    """The mode of a folder the user makes (0755 under umask 022), not mkdtemp's 0700."""
+    return 0o777 & ~umask()
+
+
+def can_create_in(parent: Path) -> bool:
+    """Whether a folder can be made in ``parent`` (``os.access`` says yes for root in /proc)."""
+    try:
+        probe = tempfile.mkdtemp(prefix=".sea-arm-probe-", dir=parent)
+    except OSError:
+        return False
+    os.rmdir(probe)
+    return True
+
+
+@contextlib.contextmanager
+def staged_folder(out: Path, key: str = "--out") -> Iterator[Path]:
+    """Yield a fresh, empty folder beside ``out``; on success it replaces ``out`` (the old
+    results are removed only then), on any error it is removed and ``out`` is untouched."""
+    out = Path(out)
+    check_out_folder(out, key)
+    try:
+        stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.new-", dir=out.parent))
+        os.chmod(stage, folder_mode())  # the results folder, as mkdir would make it
+    except OSError as err:
+        raise ConfigError(key, str(out), f"a folder that can be written ({err.strerror})") from None
+    try:
+        (stage / MARKER).write_text(
+            "sea-arm results: the next run into this folder replaces it whole\n"
+        )
+        yield stage
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+    old = None
+    if out.exists():
+        old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
+        os.rmdir(old)
+        os.rename(out, old)
+    os.rename(stage, out)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def write_atomic(path: Path, data: str | bytes) -> None:
+    """Write ``data`` to ``path`` whole: a temporary file in the same folder, synced, renamed;
+    its mode honours the umask."""
+    path = Path(path)
+    raw = data.encode() if isinstance(data, str) else data
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        os.fchmod(fd, file_mode())  # as open() would create it, not mkstemp's 0600
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(raw)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def refuse_link(path: Path, key: str) -> None:
+    """One-line refusal of a symlink where sea-arm writes or reads its own files."""
+    if Path(path).is_symlink():
+        raise ConfigError(key, str(path), "a regular file or folder, not a symlink")
+
+
+def read_inside(path: Path, folder: Path, key: str = "report") -> bytes:
+    """The bytes of ``path`` if it is a regular file inside ``folder`` (no symlink on the way)."""
+    path, folder = Path(path), Path(folder)
+    refuse_link(path, key)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
+    except OSError as err:
+        raise ConfigError(key, str(path), f"a readable file ({err.strerror})") from None
+    with os.fdopen(fd, "rb") as handle:
+        if not stat.S_ISREG(os.fstat(handle.fileno()).st_mode):
+            raise ConfigError(key, str(path), "a regular file")
+        if folder.resolve() not in path.resolve().parents:
+            raise ConfigError(key, str(path), f"a file inside {folder}")
+        return handle.read()

@@ -1,0 +1,207 @@
+"""The SEA robot's PyBullet side: the per-step index lists of the joints it drives, PyBullet's
+default damping and motors off, the springs' limits opened, the rotors' armature, and the watch
+on the client's time step and gravity."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, cast
+
+import pybullet as pb
+
+from ..actuator.armature import RotorArmature
+from ..catalogue.dynamixel import DYNAMIXEL
+from ..errors import SeaArmError
+from .feedforward import GravityFeedforward
+from .peaks import StepPeaks
+
+if TYPE_CHECKING:
+    from ..actuator.servo import DynamixelServo
+    from ..actuator.spring import SpringModel
+    from ..config.schema import Config
+    from ..model.dynamics import PyBulletJointMap, RobotModel
+
+SPRING_LIMIT_OPEN_RAD = math.pi / 2  # the springs' PyBullet limits, far past any hard stop
+LOCK_FORCE_NM = 1.0e3  # maximum torque of the constraint that locks a spring in rigid mode [N m]
+
+
+class PyBulletSetup:
+    """How :class:`~sea_arm.robot.sea_robot.SeaRobot` configures and drives its PyBullet body."""
+
+    # set by SeaRobot.__init__
+    client_id: int
+    body_id: int
+    config: Config
+    model: RobotModel
+    mode: str
+    held_joints: tuple[str, ...]
+    joint_map: PyBulletJointMap
+    servo_names: list[str]
+    servos: dict[str, DynamixelServo]
+    springs: dict[str, SpringModel]
+    plant_springs: dict[str, SpringModel]
+    unmanaged: list[str]
+    dt_physics: float
+    _physics_watch: tuple[float, tuple[float, float, float]] | None
+
+    def _build_slots(self) -> None:
+        """Index lists for the per-step loop: PyBullet joint index per torque-controlled dof."""
+        model = self.model
+        # springs locked by a stiff joint constraint: all in rigid mode, held SEAs in single-joint
+        # mode (a test fixture clamps the rest of the arm, as on the paper's 1-DOF bench)
+        self.locked_seas = {
+            s.name for s in model.seas if self.mode == "rigid" or s.name in self.held_joints
+        }
+        locked = {s.spring for s in model.seas if s.name in self.locked_seas}
+        self.clamped = {model.servo_joints[n] for n in self.held_joints}  # held servo joints
+        self.driven = [n for n in self.servo_names if n not in self.held_joints]
+        skip = locked | self.clamped | set(self.unmanaged)
+        torque_joints = [n for n in model.dof_names if n not in skip]
+        self.torque_joints = torque_joints  # the joints given a torque each step, in order
+        self._torque_indices = self.joint_map.indices(torque_joints)
+        self._forces = [0.0] * len(torque_joints)
+        slot = {name: k for k, name in enumerate(torque_joints)}
+        self._servo_slots = [(slot[model.servo_joints[n]], self.servos[n]) for n in self.driven]
+        self._spring_slots = [
+            (slot[s.spring], self.plant_springs[s.name]) for s in model.seas if s.spring in slot
+        ]
+        torque_fns: list[Callable[[float, float], float] | None] = [None] * len(torque_joints)
+        for k, actuator in self._spring_slots + self._servo_slots:
+            torque_fns[k] = actuator.torque
+        self._torque_fns = cast(
+            list[Callable[[float, float], float]], torque_fns
+        )  # (position, velocity) -> torque, in _torque_indices order
+        # per-step peak tracking (safety peaks never come from a sampled log)
+        self._spring_ks = [k for k, _ in self._spring_slots]
+        self.peaks = StepPeaks(
+            len(torque_joints),
+            [(s.name, slot[s.spring]) for s in model.seas if s.spring in slot],
+            [(n, slot[model.servo_joints[n]], self.servos[n].max_torque_nm) for n in self.driven],
+            self.dt_physics,
+        )
+        self._all_indices = self.joint_map.indices(model.dof_names)
+        self._states_shared = self._all_indices == self._torque_indices
+        self._fresh_states = None
+        assert [model.v_index[n] for n in model.dof_names] == list(range(len(model.dof_names)))
+        self._unmanaged_v = [model.v_index[n] for n in self.unmanaged]
+        self._last_values = [0.0] * len(model.dof_names)
+        self._sea_v = [
+            (s.name, model.v_index[s.motor], model.v_index[s.spring]) for s in model.seas
+        ]
+        self._rigid_v = [(n, model.v_index[n]) for n in model.rigid if n in self.servos]
+        inverses: dict[str, Callable[[float], float] | None] = {  # a locked spring: None
+            name: None if name in self.locked_seas else spring.deflection_for_torque
+            for name, spring in self.springs.items()
+        }
+        stiffness = {n: servo.stiffness_nm_per_rad for n, servo in self.servos.items()}
+        self.gravity_feedforward = GravityFeedforward(
+            model, self.servo_names, stiffness, inverses, self._unmanaged_v
+        )
+
+    def _configure_pybullet(self) -> None:
+        cid, body = self.client_id, self.body_id
+        managed = [
+            j
+            for n, j in zip(self.model.dof_names, self._all_indices, strict=True)
+            if n not in self.unmanaged
+        ]
+        # PyBullet's default link damping (0.04) off: on the whole body when it is all ours,
+        # on the links of the joints we drive when the user drives some of them
+        links = (
+            range(-1, pb.getNumJoints(body, physicsClientId=cid)) if not self.unmanaged else managed
+        )
+        for j in links:
+            pb.changeDynamics(
+                body,
+                j,
+                linearDamping=0.0,
+                angularDamping=0.0,
+                jointDamping=0.0,
+                physicsClientId=cid,
+            )
+        # Disable PyBullet's default velocity motors: torque control only.
+        pb.setJointMotorControlArray(
+            body, managed, pb.VELOCITY_CONTROL, forces=[0.0] * len(managed), physicsClientId=cid
+        )
+        # PyBullet enforces a URDF joint limit as a rigid constraint: open the springs' limits
+        # so that the spring model's own hard stop (SpringModel) is the one that acts
+        for sea in self.model.seas:
+            pb.changeDynamics(
+                body,
+                self.joint_map.joint_index[sea.spring],
+                jointLowerLimit=-SPRING_LIMIT_OPEN_RAD,
+                jointUpperLimit=SPRING_LIMIT_OPEN_RAD,
+                physicsClientId=cid,
+            )
+        if self.locked_seas:
+            springs = self.joint_map.indices(
+                [s.spring for s in self.model.seas if s.name in self.locked_seas]
+            )
+            pb.setJointMotorControlArray(
+                body,
+                springs,
+                pb.POSITION_CONTROL,
+                targetPositions=[0.0] * len(springs),
+                forces=[LOCK_FORCE_NM] * len(springs),
+                physicsClientId=cid,
+            )
+
+    def _configure_armature(self, armature: RotorArmature | None) -> None:
+        """Each driven servo's reflected rotor inertia on its own joint only (armature): in
+        PyBullet by a geared flywheel, or on its child link for a joint next to the fixed base
+        (exact there, :meth:`RotorArmature.is_root`), in the Pinocchio model as
+        ``model.armature``. Held joints are clamped. Where position locks are in use (a locked
+        spring in rigid mode, the clamped arm of single-joint mode), the servo's hub carries it
+        instead: PyBullet's solver cannot hold those locks next to a flywheel geared to a nearly
+        massless hub (see :meth:`RotorArmature.set_link_armature`)."""
+        model = self.model
+        inertia = {n: DYNAMIXEL[self.config.servos[n].model].armature_kg_m2 for n in self.servos}
+        # single-joint mode: every other joint is clamped, so a hub's inertia upstream is moot
+        if self.held_joints:
+            locked = list(self.servo_names)
+        else:
+            locked = [n for n in self.driven if n in self.locked_seas]
+        geared = [n for n in self.driven if n not in locked]
+        indices = self.joint_map.indices([model.servo_joints[n] for n in geared])
+        inertias = [inertia[n] for n in geared]
+        if armature is not None and armature.joint_indices == indices:
+            armature.set_inertias(inertias)
+        else:
+            saved = {}
+            if armature is not None:
+                armature.remove()
+                saved = armature._link_inertias
+            armature = RotorArmature(self.client_id, self.body_id, indices, inertias, saved)
+        hubs = {self.joint_map.joint_index[model.servo_joints[n]]: n for n in locked}
+        armature.restore_links(keep=set(armature.hub_joints))
+        for link, name in hubs.items():
+            armature.set_link_armature(link, inertia[name])
+        self.armature = armature
+        model.set_armature({model.servo_joints[n]: inertia[n] for n in self.servo_names})
+
+    def watch_physics(self) -> None:
+        """Check at every :meth:`step` that the client's time step and gravity are still those
+        this robot was built for (:func:`sea_arm.robot.attach.attach` turns it on; about 2.6 us a
+        step): the servo model, the controller periods and the gravity model depend on them."""
+        gravity = self.model.model.gravity.linear
+        self._physics_watch = (self.dt_physics, (gravity[0], gravity[1], gravity[2]))
+
+    def _check_physics(self) -> None:
+        params = pb.getPhysicsEngineParameters(physicsClientId=self.client_id)
+        assert self._physics_watch is not None  # watch_physics() turned the check on
+        dt, gravity = self._physics_watch
+        step = params["fixedTimeStep"]
+        if abs(step - dt) > 1e-12 * dt:
+            raise SeaArmError(
+                f"the client's time step changed after attach: {step:g} s, the robot was "
+                f"attached at {dt:g} s (its servo model and controller periods depend on it): "
+                "call pybullet.setTimeStep before attach(), or attach again"
+            )
+        now = tuple(params[f"gravityAcceleration{axis}"] for axis in "XYZ")
+        if any(abs(a - b) > 1e-9 for a, b in zip(now, gravity, strict=True)):
+            raise SeaArmError(
+                f"the client's gravity changed after attach: {list(now)} m/s^2, the robot was "
+                f"attached with {list(gravity)} m/s^2 (its gravity model uses it): call "
+                "pybullet.setGravity before attach(), or attach again"
+            )
