@@ -99,9 +99,12 @@ def _checkout_files() -> set[str]:
                           cwd=root, capture_output=True, text=True)  # fmt: skip
     if done.returncode != 0:  # not a git checkout (an sdist): nothing to compare
         return set()
-    skip = ("__pycache__", ".pytest_cache", ".egg-info", ".venv", ".ruff_cache", ".hypothesis")
-    # new files only (untracked or ignored): a developer may edit tracked files meanwhile
-    return {
+    skip = ("__pycache__", ".pytest_cache", ".egg-info", ".venv", ".ruff_cache", ".hypothesis",
+            ".grimp_cache")  # fmt: skip
+    # new files only (untracked or ignored): a developer may edit tracked files meanwhile; an
+    # empty folder (git lists none) by name
+    folders = {f"folder {d.name}/" for d in root.iterdir() if d.is_dir() and d.name == "runs"}
+    return folders | {
         line
         for line in done.stdout.splitlines()
         if line[:2] in ("??", "!!") and not any(s in line for s in skip)

@@ -11,6 +11,8 @@ from sea_arm.catalogue import servo_max_torque_nm
 from sea_arm.runner import build_config
 from sea_arm.safety.criteria import peak_servo_load
 
+pytestmark = pytest.mark.slow  # fast vs exact over a population: about 2 minutes (make test-all)
+
 PEOPLE = 200
 SEED = 7
 SERVO_TOL = 0.03  # of the servo's cap (the load fraction the verdict judges)

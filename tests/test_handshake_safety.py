@@ -12,6 +12,8 @@ from sea_arm.runner import build_config
 from sea_arm.safety.criteria import TUG_CASE_MIN_N, peak_servo_load, verdict
 from sea_arm.world.population import draw_people
 
+pytestmark = pytest.mark.slow  # the population sweep: about 80 s of handshakes (make test-all)
+
 POPULATION = 50
 SEED = 2026
 

@@ -69,9 +69,16 @@ def emulator(tmp_path_factory):
     emu.stop()
 
 
+# the emulator answers from another process when the host's scheduler lets it: the runs give the
+# SDK a status-packet budget for a loaded host (two busy processes beside the suite), not the
+# 34 ms an adapter with a 16 ms latency timer gets
+LOADED_HOST_LATENCY_MS = 150.0
+
+
 def hw_run(port: str, out: Path, *extra: str, quiet: bool = True) -> subprocess.Popen:
     command = [sys.executable, "-m", "sea_arm.cli", "hw", "run", "bench-fixed", "--port", port,
-               "--out", str(out), *(["--quiet"] if quiet else []), *extra]  # fmt: skip
+               "--out", str(out), "--latency-timer-ms", str(LOADED_HOST_LATENCY_MS),
+               *(["--quiet"] if quiet else []), *extra]  # fmt: skip
     return subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             env=ENV)  # fmt: skip
 

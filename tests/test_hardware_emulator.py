@@ -19,6 +19,11 @@ from sea_arm.runner import build_config
 
 SETTLE_TOL_DEG = 0.2  # emulated rest vs the closed form: a servo tick and an encoder count
 BAUD = 1_000_000
+# The protocol tests run the emulator in lock-step (its clock moves with tick(), not the wall's)
+# and give the SDK a status-packet budget for a loaded host, not for an adapter: the emulator's
+# bus thread answers when the scheduler lets it, which two busy processes can delay past the
+# SDK's default 34 ms. What is tested is the packets and the physics, not the host's latency.
+LOADED_HOST_LATENCY_MS = 250.0
 
 
 def test_crc_and_stuffing_agree_with_the_sdk():
@@ -48,7 +53,10 @@ def test_the_parser_drops_corrupted_packets():
 def test_the_sdk_drives_the_emulated_bench(protocol):
     config = build_config("bench-fixed")
     table = TABLES[("MX-28", protocol)]
-    with Emulator(config, protocol=protocol) as emu, DynamixelBus(emu.port, BAUD, protocol) as bus:
+    with (
+        Emulator(config, protocol=protocol, lockstep=True) as emu,
+        DynamixelBus(emu.port, BAUD, protocol, latency_timer_ms=LOADED_HOST_LATENCY_MS) as bus,
+    ):
         assert bus.ping(1) == table.model_number
         assert bus.ping(2) == ENCODER_MODEL_NUMBER
         with pytest.raises(BusError, match="ID 7"):
@@ -60,12 +68,11 @@ def test_the_sdk_drives_the_emulated_bench(protocol):
         ticks = 1024 + 1024  # 90 deg from the joint's zero at tick 1024
         bus.write(1, goal.address, goal.size, ticks)
         bus.write(1, table["torque_enable"].address, 1, 1)
-        deadline = time.monotonic() + 1.5
-        while time.monotonic() < deadline:
+        for _ in range(150):  # 1.5 s of the bench at a 100 Hz loop
             bus.write_goals(goal.address, goal.size, {1: ticks})
             block = bus.read_block([(1, position.address, position.size),
                                     (2, position.address, position.size)])  # fmt: skip
-            time.sleep(0.01)
+            emu.tick(0.01)
         servo_ticks = int.from_bytes(block[1], "little")
         spring_counts = int.from_bytes(block[2], "little", signed=True)
         # closed form at rest, arm horizontal: the spring carries the arm's weight, g = Ks theta_s,
@@ -85,11 +92,16 @@ def test_the_sdk_drives_the_emulated_bench(protocol):
 def test_protocol_2_bus_watchdog_freezes_the_goal():
     config = build_config("bench-fixed")
     table = TABLES[("MX-28", 2)]
-    with Emulator(config, protocol=2) as emu, DynamixelBus(emu.port, BAUD, 2) as bus:
+    with (
+        Emulator(config, protocol=2, lockstep=True) as emu,
+        DynamixelBus(emu.port, BAUD, 2, latency_timer_ms=LOADED_HOST_LATENCY_MS) as bus,
+    ):
         bus.write(1, table["goal_position"].address, 4, 2048)
         bus.write(1, table["torque_enable"].address, 1, 1)
         bus.write(1, table["bus_watchdog"].address, 1, 5)  # 5 x 20 ms
-        time.sleep(0.3)  # silence
+        emu.tick(0.09)  # 90 ms of silence: within the watchdog
+        assert bus.read(1, table["bus_watchdog"].address, 1) == 5
+        emu.tick(0.3)  # silence past 100 ms
         assert bus.read(1, table["bus_watchdog"].address, 1) == 0xFF  # -1: Bus Watchdog Error
         with pytest.raises(BusError, match="range"):
             bus.write(1, table["goal_position"].address, 4, 2100)

@@ -95,6 +95,7 @@ def _marked_block(marker: str) -> tuple[int, str]:
     raise AssertionError(f"no block marked {marker}")
 
 
+@pytest.mark.slow  # seaify to a 200-person campaign and a report: about 75 s (make test-all)
 def test_your_own_robot_runs_verbatim(tmp_path):
     """docs/your-robot.md: seaify -> robot init -> run -> campaign -> pfl -> report, each line as
     written, in an empty folder; each exits 0 and leaves what the next one reads."""

@@ -186,6 +186,8 @@ def test_server_that_dies_is_reported():
     window = live.LiveWindow()
     try:
         window.socket.setsockopt(live.zmq.RCVTIMEO, 500)
+        # no reconnection: another test's server (pytest-xdist) may take the dead one's port
+        window.socket.setsockopt(live.zmq.RECONNECT_IVL, -1)
         window.process.kill()
         window.process.wait()
         import meshcat.geometry as g

@@ -98,7 +98,7 @@ def run_campaign(
         if others:
             raise ConfigError("--out", str(out), f"a new or empty folder, or a campaign's (it "
                               f"holds {first_names(others)} and no campaign.json)")  # fmt: skip
-    out.mkdir(exist_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
     manifest = {
         "scenario": scenario,
         "samples": samples,

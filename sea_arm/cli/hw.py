@@ -22,6 +22,7 @@ def _hw_options(args):
     for key, value in (("--servo-id", args.servo_id), ("--zero-tick", args.zero_tick)):
         if not 0 <= value <= (252 if key == "--servo-id" else 4095):
             raise ConfigError(key, value, "0-252" if key == "--servo-id" else "0-4095")
+    _positive("--latency-timer-ms", args.latency_timer_ms, 1000.0)
     run_only = {}
     if hasattr(args, "no_watchdog"):  # hw run
         run_only = {"watchdog": not args.no_watchdog, "move_s": args.move_s,
@@ -29,7 +30,7 @@ def _hw_options(args):
     return HardwareOptions(port=args.port, baud=args.baud, protocol=args.protocol,
                            servo_id=args.servo_id, encoder=args.encoder,
                            encoder_counts_per_rev=args.encoder_counts, zero_tick=args.zero_tick,
-                           **run_only)  # fmt: skip
+                           latency_timer_ms=args.latency_timer_ms, **run_only)  # fmt: skip
 
 
 def cmd_hw_run(args) -> int:
@@ -149,6 +150,10 @@ def _add_hw_parser(sub, names: list[str]) -> None:
                        "encoder_resolution_deg, 1200 for 0.3 deg)")  # fmt: skip
         p.add_argument("--zero-tick", type=int, default=1024,
                        help="the servo tick of the joint's zero (default 1024)")  # fmt: skip
+        p.add_argument("--latency-timer-ms", type=float, default=16.0, metavar="MS",
+                       help="the USB adapter's latency timer the wait for a status "
+                       "packet allows for (default 16, dynamixel-sdk's; a busy host needs "
+                       "more)")  # fmt: skip
         p.add_argument("--config", help="TOML file laid over the defaults (e.g. identified.toml)")
         p.add_argument("--set", action="append", metavar="KEY=VALUE",
                        help="override one key (repeatable)")  # fmt: skip

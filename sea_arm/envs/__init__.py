@@ -8,23 +8,18 @@ sea_arm/Wave-v0       wave, sometimes held by a person            the gesture
 sea_arm/Bench-v0      the paper's bench: sine + a random push     8 s
 ====================  ==========================================  ==============
 
+An installed sea-arm registers them when Gymnasium is imported (``_sea_arm_gym.py``):
+``gymnasium.make("sea_arm/Handshake-v0")`` needs no ``import sea_arm``. From a source tree,
 ``gymnasium.make("sea_arm.envs:sea_arm/Handshake-v0")`` imports and registers in one go.
 """
 
 from __future__ import annotations
 
-import gymnasium as gym
+from _sea_arm_gym import ENVS, register
 
 # episode lengths in controller periods (10 ms): the gestures' durations, rounded up
-EPISODE_STEPS = {"Handshake": 600, "Wave": 550, "Bench": 800}
+EPISODE_STEPS = {env_id.split("/")[1].split("-")[0]: steps for env_id, (_, steps) in ENVS.items()}
 
-for _name, _class in (("Handshake", "HandshakeEnv"), ("Wave", "WaveEnv"), ("Bench", "BenchEnv")):
-    _id = f"sea_arm/{_name}-v0"
-    if _id not in gym.registry:
-        gym.register(
-            id=_id,
-            entry_point=f"sea_arm.envs.sea_env:{_class}",
-            max_episode_steps=EPISODE_STEPS[_name],
-        )
+register()
 
 __all__ = ["EPISODE_STEPS"]

@@ -18,6 +18,21 @@ import contextlib
 from ..errors import SeaArmError
 
 GROUP_READ_RETRIES = 2  # a group read whose status packet is lost is asked again this often
+# dynamixel-sdk waits for a status packet twice the adapter's latency timer plus 2 ms and the
+# packet's transmit time; 16 ms is the FTDI default the SDK assumes (port_handler.LATENCY_TIMER)
+SDK_LATENCY_TIMER_MS = 16.0
+
+
+def _port(sdk, port: str, latency_timer_ms: float):
+    """The SDK's port handler, waiting for status packets as an adapter with a latency timer of
+    ``latency_timer_ms`` needs."""
+
+    class Port(sdk.PortHandler):
+        def setPacketTimeout(self, packet_length):  # noqa: N802 (the SDK's name)
+            self.packet_start_time = self.getCurrentTime()
+            self.packet_timeout = self.tx_time_per_byte * packet_length + latency_timer_ms * 2 + 2
+
+    return Port(port)
 
 
 class BusError(SeaArmError):
@@ -27,14 +42,15 @@ class BusError(SeaArmError):
 class DynamixelBus:
     """One serial port, one protocol. ``open`` / ``close`` or use as a context manager."""
 
-    def __init__(self, port: str, baud: int, protocol: int, timeout_ms: float = 20.0):
+    def __init__(self, port: str, baud: int, protocol: int, timeout_ms: float = 20.0,
+                 latency_timer_ms: float = SDK_LATENCY_TIMER_MS):  # fmt: skip
         import dynamixel_sdk as sdk
 
         if protocol not in (1, 2):
             raise BusError(f"--protocol={protocol!r}: 1 (MX firmware 1.0) or 2 (MX 2.0, X)")
         self.sdk, self.port_name, self.baud, self.protocol = sdk, port, baud, protocol
         self.timeout_ms = timeout_ms
-        self.port = sdk.PortHandler(port)
+        self.port = _port(sdk, port, latency_timer_ms)
         self.handler = sdk.PacketHandler(float(protocol))
         self.is_open = False
         self.retries = 0  # group reads asked again after a lost status packet

@@ -128,13 +128,15 @@ class Emulator:
         encoder_counts_per_rev: the spring encoder's resolution (default: the configuration's
             ``sensors.encoder_resolution_deg``).
         start_angle_rad: where the arm rests at power-on (torque off) [rad].
+        lockstep: the emulator's clock moves only with :meth:`tick` (no physics thread): what
+            a test sees after ``tick(0.3)`` is 0.3 s of the bench whatever the host's load.
     """
 
     def __init__(self, config: Config, protocol: int = 1, servo_id: int = 1,
                  encoder_id: int | None = 2, serial_encoder: bool = False,
                  zero_tick: int = DEFAULT_ZERO_TICK, encoder_counts_per_rev: int | None = None,
                  status_path: str | Path | None = None, faults: dict | None = None,
-                 start_angle_rad: float = 0.0):  # fmt: skip
+                 start_angle_rad: float = 0.0, lockstep: bool = False):  # fmt: skip
         if config.robot != JOINT:
             raise ValueError(f"the emulator models the bench, not {config.robot!r}")
         self.config, self.protocol, self.zero_tick = config, protocol, zero_tick
@@ -154,6 +156,8 @@ class Emulator:
         self._build_world(start_angle_rad)
         self._lock = threading.Lock()
         self._running = False
+        self.lockstep = lockstep
+        self._virtual_s = 0.0  # the lock-step clock [s]
         self.parser = p.Parser(protocol)
         self.instructions = 0
         self.scenario_start_s: float | None = None
@@ -408,8 +412,9 @@ class Emulator:
         """Start the physics and bus threads; returns the port to open."""
         self._running = True
         self._t0 = time.monotonic()
-        self._threads = [threading.Thread(target=self._bus_loop, daemon=True),
-                         threading.Thread(target=self._physics_loop, daemon=True)]  # fmt: skip
+        self._threads = [threading.Thread(target=self._bus_loop, daemon=True)]
+        if not self.lockstep:
+            self._threads.append(threading.Thread(target=self._physics_loop, daemon=True))
         if self.status_path is not None or self.line_master is not None:
             self._threads.append(threading.Thread(target=self._side_loop, daemon=True))
         for thread in self._threads:
@@ -417,7 +422,19 @@ class Emulator:
         return self.port
 
     def now_s(self) -> float:
+        """The emulator's time since :meth:`start` [s]: the wall clock's, or in lock-step the
+        sum of the :meth:`tick` calls."""
+        if self.lockstep:
+            return self._virtual_s
         return time.monotonic() - self._t0
+
+    def tick(self, seconds: float) -> None:
+        """Lock-step only: move the bench ``seconds`` on (physics, faults, the bus watchdog)."""
+        if not self.lockstep:
+            raise RuntimeError("tick() drives a lock-step emulator (Emulator(..., lockstep=True))")
+        with self._lock:
+            self._virtual_s += seconds
+            self.advance(self._virtual_s)
 
     def _physics_loop(self) -> None:
         while self._running:

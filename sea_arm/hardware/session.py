@@ -50,6 +50,8 @@ class HardwareOptions:
     max_saturation_s: float = 2.0
     angle_margin_deg: float = 5.0
     max_missed_reads: int = 3  # lost status packets in a row before the run stops
+    # the USB adapter's latency timer the wait for a status packet allows for [ms]
+    latency_timer_ms: float = 16.0  # dynamixel-sdk's assumption (FTDI's default)
 
 
 @dataclass(frozen=True)
@@ -78,7 +80,8 @@ class BenchOnBus:
                               f"({options.servo_id})")  # fmt: skip
         resolution = math.radians(config.sensors.encoder_resolution_deg)
         self.counts_per_rev = options.encoder_counts_per_rev or int(round(2 * math.pi / resolution))
-        self.bus = DynamixelBus(options.port, options.baud, options.protocol)
+        self.bus = DynamixelBus(options.port, options.baud, options.protocol,
+                                latency_timer_ms=options.latency_timer_ms)  # fmt: skip
         self.line: SerialLineEncoder | None = None
         position = self.table["present_position"]
         # the servo's block: Present Position .. Present Temperature (one read)

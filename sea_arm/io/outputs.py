@@ -43,13 +43,14 @@ def check_out_folder(
                           "through a link)")  # fmt: skip
     if out.exists() and not out.is_dir():
         raise ConfigError(key, str(out), "a folder (an existing file has this name)")
-    parent = out.parent
-    try:
-        parent.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise ConfigError(key, str(out), f"a folder that can be created ({err.strerror})") from None
-    if not os.access(parent, os.W_OK | os.X_OK) or not can_create_in(parent):
-        raise ConfigError(key, str(out), f"a folder in a writable place ({parent} is not)")
+    # nothing is created here (a refused run leaves no folder behind): the nearest existing
+    # folder on the way must let the rest be made
+    parent = out.absolute().parent
+    existing = next(d for d in (parent, *parent.parents) if d.exists())
+    if not existing.is_dir():
+        raise ConfigError(key, str(out), f"a folder that can be created ({existing} is a file)")
+    if not os.access(existing, os.W_OK | os.X_OK) or not can_create_in(existing):
+        raise ConfigError(key, str(out), f"a folder in a writable place ({existing} is not)")
     if replaced:
         _check_replaceable(out, key, inputs)
 
@@ -118,8 +119,11 @@ def staged_folder(out: Path, key: str = "--out") -> Iterator[Path]:
     """Yield a fresh, empty folder beside ``out``; on success it replaces ``out`` (the old
     results are removed only then), on any error it is removed and ``out`` is untouched."""
     out = Path(out)
+    # the folders made on the way (runs/ of a first run): a failed run leaves none behind
+    created = [d for d in out.absolute().parents if not d.exists()]
     check_out_folder(out, key)
     try:
+        out.parent.mkdir(parents=True, exist_ok=True)
         stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.new-", dir=out.parent))
         os.chmod(stage, folder_mode())  # the results folder, as mkdir would make it
     except OSError as err:
@@ -131,6 +135,9 @@ def staged_folder(out: Path, key: str = "--out") -> Iterator[Path]:
         yield stage
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
+        for folder in created:  # deepest first; one that now holds something stays
+            with contextlib.suppress(OSError):
+                folder.rmdir()
         raise
     old = None
     if out.exists():

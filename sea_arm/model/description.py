@@ -41,7 +41,14 @@ import tomllib
 
 from ..errors import ConfigError
 
-URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"  # the checkout's (or the wheel's) urdf/
+# The built-in robots' folder: the checkout's urdf/, or in an installed wheel the copy setup.py
+# puts in the package (sea_arm/urdf/)
+_CHECKOUT_URDF = Path(__file__).resolve().parents[2] / "urdf"
+URDF_DIR = (
+    _CHECKOUT_URDF
+    if (_CHECKOUT_URDF / "arm.robot.toml").is_file()
+    else Path(__file__).resolve().parents[1] / "urdf"
+)
 BUILT_IN = ("arm", "bench", "rig")
 SUFFIX = ".robot.toml"
 ADDED_FRAME = "sea_palm"  # the palm frame added to a model whose URDF has none at the palm point

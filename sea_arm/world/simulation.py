@@ -120,7 +120,8 @@ class Recorder:
         self._count = 0  # rows
         self._row: list[float] = []
         self._plan = None  # per servo joint: what a row reads, built on the first row
-        self._unmanaged = None  # (URDF joint, dof index) of the joints without a servo
+        # (URDF joint, dof index) of the joints without a servo, set with the plan
+        self._unmanaged: list[tuple[str, int]] = []
         self._table = None  # (rows, columns) of the last arrays()
 
     def add(self, key: str, value: float) -> None:
