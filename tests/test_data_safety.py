@@ -102,20 +102,25 @@ def test_a_full_disk_stops_in_one_line_with_the_rows_intact(tmp_path, monkeypatc
 
 def test_a_second_campaign_on_the_same_folder_is_refused(tmp_path):
     out = tmp_path / "c"
-    first = subprocess.Popen(_campaign_command(out), start_new_session=True)
+    # a first campaign far too long to end before the second has started, however busy the host
+    # (it is stopped with Ctrl-C once the second is refused)
+    long = 400
+    first = subprocess.Popen(_campaign_command(out, long, workers=1), start_new_session=True)
     try:
         _wait_rows(out / "rows.jsonl", 1, first)
-        second = subprocess.run(_campaign_command(out), capture_output=True, text=True,
+        second = subprocess.run(_campaign_command(out, long), capture_output=True, text=True,
                                 timeout=120)  # fmt: skip
+        assert first.poll() is None, "the first campaign ended before the second started"
         assert second.returncode == 2
         message = second.stderr.strip().splitlines()
         assert len(message) == 1 and "held by PID" in message[0], second.stderr
-        assert first.wait(timeout=180) == 0
+        os.killpg(first.pid, signal.SIGINT)  # Ctrl-C
+        assert first.wait(timeout=60) == 130
     finally:
         if first.poll() is None:
             os.killpg(first.pid, signal.SIGKILL)
     indices = [r["index"] for r in _lines(out)]
-    assert sorted(indices) == list(range(N))
+    assert indices and len(set(indices)) == len(indices)  # one writer: no row twice
 
 
 def test_ctrl_c_stops_the_campaign_and_its_workers_within_two_seconds(tmp_path):
