@@ -186,8 +186,6 @@ def test_server_that_dies_is_reported():
     window = live.LiveWindow()
     try:
         window.socket.setsockopt(live.zmq.RCVTIMEO, 500)
-        # no reconnection: another test's server (pytest-xdist) may take the dead one's port
-        window.socket.setsockopt(live.zmq.RECONNECT_IVL, -1)
         window.process.kill()
         window.process.wait()
         import meshcat.geometry as g
@@ -207,10 +205,12 @@ def live_path():
 
 def test_replay_in_a_real_browser(hold_run, tmp_path):
     out, _ = hold_run
-    early = chromium_screenshot(out / "replay.html", tmp_path / "early.png", tmp_path / "p1",
-                                budget_ms=400)  # fmt: skip
-    late = chromium_screenshot(out / "replay.html", tmp_path / "late.png", tmp_path / "p2",
-                               budget_ms=2500)  # fmt: skip
+    # two instants of the run by the page's #t= (paused there): what is drawn does not depend on
+    # how fast a busy host renders
+    early = chromium_screenshot(f"{out / 'replay.html'}#t=0.4", tmp_path / "early.png",
+                                tmp_path / "p1", budget_ms=1500)  # fmt: skip
+    late = chromium_screenshot(f"{out / 'replay.html'}#t=2.5", tmp_path / "late.png",
+                               tmp_path / "p2", budget_ms=1500)  # fmt: skip
     # meshcat's background is a blue gradient: the robot is the grey (printed) and dark pixels
     robot = lambda img: (np.abs(img[:, :, 0] - img[:, :, 2]) < 40) & (img[:, :, 1] > 60)  # noqa: E731
     assert robot(early).sum() > 2000 and robot(late).sum() > 2000  # the arm and torso are drawn

@@ -122,6 +122,9 @@ class LiveWindow:
 
     def send(self, command) -> None:
         data = command.lower()
+        status = self.process.poll()
+        if status is not None:  # dead: never talk to whatever server took its port since
+            raise ViewerError(f"the meshcat server stopped answering (exited with status {status})")
         try:
             self.socket.send_multipart([data["type"].encode(), data["path"].encode(),
                                         umsgpack.packb(data)])  # fmt: skip

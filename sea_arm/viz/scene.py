@@ -318,7 +318,8 @@ class RunScene:
         return animation
 
     def overlay(self) -> str:
-        """The replay's legend and time readout (the animation's clock, in run seconds)."""
+        """The replay's legend and time readout (the animation's clock, in run seconds). A page
+        opened as ``replay.html#t=1.5`` stands paused at that instant of the run."""
         duration = float(self.log["time_s"][-1])
         items = [f'<span style="color:#{COLOR_COMPENSATION:06x}">&#9632;</span> a link turns red '
                  "while its SEA is in torque compensation"]  # fmt: skip
@@ -335,9 +336,13 @@ class RunScene:
             "background:rgba(255,255,255,0.85);padding:6px 10px;font:13px sans-serif;"
             'border-radius:4px;max-width:420px"><div id="sea-arm-time" '
             f'style="font-weight:bold">t = 0.00 s of {duration:.2f} s</div>{rows}</div>'
-            "<script>(function tick(){var a=viewer.animator;var t=a&&a.mixer?a.mixer.time:0;"
+            "<script>(function(){var m=/t=([0-9.]+)/.exec(location.hash);"
+            "var at=m?parseFloat(m[1]):null;"
+            "(function tick(){var a=viewer.animator;var ready=a&&a.actions&&a.actions.length;"
+            "if(at!==null&&ready){a.pause();a.seek(at);at=null;}"
+            "var t=a&&a.mixer?a.mixer.time:0;if(ready&&!a.playing){t=a.actions[0].time;}"
             f"t=Math.min(t,{duration:.3f});document.getElementById('sea-arm-time').textContent="
-            f"'t = '+t.toFixed(2)+' s of {duration:.2f} s';requestAnimationFrame(tick);}})();"
+            f"'t = '+t.toFixed(2)+' s of {duration:.2f} s';requestAnimationFrame(tick);}})();}})();"
             "</script>"
         )
 
