@@ -52,3 +52,72 @@ def test_convergence_study_reports_changes_below_one_percent():
     assert rows[0]["change_percent"] is None
     assert abs(rows[-1]["change_percent"]) < CONVERGED_TOL_PERCENT
     assert rows[-1]["elements"] > rows[0]["elements"]
+
+
+@pytest.mark.parametrize("family", ["spiral", "s-curve"])
+def test_stiffness_rises_with_the_spire_count(family):
+    """More arms in parallel, each with less room to sweep (the sweep's envelope check relies on
+    it): Ks per mm of thickness at 6, 8 and 10 spires on the paper's envelope."""
+    from sea_arm.design.sweep import DesignTarget, SweepConfig, evaluate
+
+    target = DesignTarget(stiffness_nm_per_rad=math.degrees(0.066), max_torque_nm=0.64)
+    config = SweepConfig()
+    ks = [
+        evaluate(SpringGeometry(family=family, spires=n), target, Material(), config)[
+            "ks_per_mm_nm_per_deg"
+        ]
+        for n in (6, 8, 10)
+    ]
+    assert ks[0] < ks[1] < ks[2], ks
+
+
+def test_print_tolerances_bracket_the_drawn_spring():
+    """The spread at print tolerances: a thinner arm or a sharper root is softer, a wider arm or a
+    rounder root stiffer, and the modulus corners are exact because Ks is linear in E (checked
+    here by a solve at 0.7 E)."""
+    import dataclasses
+
+    from sea_arm.design.fea import analyse_torsion
+    from sea_arm.design.tolerance import MODULUS_FACTORS, print_tolerances, tolerance_line
+
+    geometry = SpringGeometry(family="spiral", spires=6, coil_thickness_m=0.003,
+                              thickness_m=0.008, sweep_angle_rad=math.radians(60))  # fmt: skip
+    material = Material()
+    nominal = analyse_torsion(geometry, material).stiffness_nm_per_rad
+    table = print_tolerances(geometry, material, nominal)
+    change = {name: c["change_percent"] for name, c in table["corners"].items()}
+    assert change["coil_width_minus_0.2mm"] < 0 < change["coil_width_plus_0.2mm"]
+    assert change["fillet_minus_0.5mm"] < 0 < change["fillet_plus_0.5mm"]
+    # an arm's bending stiffness goes with the cube of its width: +-0.2 mm on 3 mm is -19/+21 %
+    assert (
+        -40 < change["coil_width_minus_0.2mm"] < -10 and 10 < change["coil_width_plus_0.2mm"] < 45
+    )
+    assert table["geometry_spread_percent"] == [min(change.values()), max(change.values())]
+    softer = dataclasses.replace(material, youngs_modulus_pa=material.youngs_modulus_pa * 0.7)
+    softer_ks = analyse_torsion(geometry, softer).stiffness_nm_per_rad
+    assert softer_ks == pytest.approx(0.7 * nominal, rel=1e-9)
+    assert table["modulus_spread_percent"] == [-30.0, 100.0] and MODULUS_FACTORS == (0.7, 2.0)
+    assert "Ks at print tolerances" in tolerance_line(table)
+
+
+def test_a_corner_the_mesher_never_finishes_is_reported_not_waited_for(monkeypatch):
+    """gmsh meshes some corners for ever (the shoulder spring's 1.5 mm fillet): each corner runs
+    in a process of its own and one past the deadline is reported, the others kept."""
+    import time
+
+    from sea_arm.design import tolerance
+
+    def stuck_second(geometry, material):
+        if geometry.fillet_radius_m > 0.0012:  # the +0.5 mm fillet corner never ends
+            time.sleep(60)
+        return type("R", (), {"stiffness_nm_per_rad": 1.0 + geometry.coil_thickness_m})()
+
+    monkeypatch.setattr(tolerance, "analyse_torsion", stuck_second)
+    monkeypatch.setattr(tolerance, "CORNER_TIMEOUT_S", 2.0)
+    start = time.monotonic()
+    table = tolerance.print_tolerances(SpringGeometry(), Material(), 1.003)
+    assert time.monotonic() - start < 10
+    corners = table["corners"]
+    assert not corners["fillet_plus_0.5mm"]["printable"]
+    assert "did not finish in 2 s" in corners["fillet_plus_0.5mm"]["reason"]
+    assert all(c["printable"] for k, c in corners.items() if k != "fillet_plus_0.5mm")

@@ -29,6 +29,10 @@ def _print_design(record: dict, out, as_json: bool) -> None:
         f"{record['design']['max_torque_nm']:.3g} N m"
     )
     print(f"  mass {r['mass_kg'] * 1e3:.1f} g, inertia {r['inertia_kg_m2']:.3e} kg m^2")
+    if "tolerance" in record:
+        from ..design.tolerance import tolerance_line
+
+        print(f"  {tolerance_line(record['tolerance'])}")
     if "sweep_s" in record["design"]:
         d = record["design"]
         print(f"  swept {d['swept']} designs ({d['feasible']} feasible) in {d['sweep_s']:.0f} s")

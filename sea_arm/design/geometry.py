@@ -17,7 +17,9 @@ r(s) = r1 + (r2 - r1) s, s in [0, 1], each with one shape angle Phi (``sweep_ang
 
 Phi = 0 is a straight radial spoke (the stiffest arm); a larger Phi is a longer, softer arm, up to
 the angle at which neighbouring arms come closer than the printable gap. The hub and ring rim
-widths are modelling choices (room for the horn screws and the output bolts).
+widths are modelling choices. The rims carry no bolt holes: the FEA clamps the bore and turns the
+outer edge rigidly, and the STL has neither the servo horn's screw holes nor the output's: as
+drawn, it mounts only through an adapter of the user's.
 """
 
 from __future__ import annotations
@@ -218,18 +220,19 @@ class SpringGeometry:
     # -- files -------------------------------------------------------------------------------
 
     def to_file_dict(self) -> dict:
-        """The geometry in file units (mm, deg; the unit in each key)."""
+        """The geometry in file units (mm, deg; the unit in each key), rounded to 1e-9 of the
+        unit (no float noise such as 19.400000000000002 in a spring.toml)."""
         return {
             "family": self.family,
-            "outer_diameter_mm": self.outer_diameter_m * 1e3,
-            "inner_diameter_mm": self.inner_diameter_m * 1e3,
+            "outer_diameter_mm": round(self.outer_diameter_m * 1e3, 9),
+            "inner_diameter_mm": round(self.inner_diameter_m * 1e3, 9),
             "spires": self.spires,
-            "coil_thickness_mm": self.coil_thickness_m * 1e3,
-            "thickness_mm": self.thickness_m * 1e3,
-            "sweep_angle_deg": math.degrees(self.sweep_angle_rad),
-            "hub_rim_mm": self.hub_rim_m * 1e3,
-            "ring_rim_mm": self.ring_rim_m * 1e3,
-            "fillet_radius_mm": self.fillet_radius_m * 1e3,
+            "coil_thickness_mm": round(self.coil_thickness_m * 1e3, 9),
+            "thickness_mm": round(self.thickness_m * 1e3, 9),
+            "sweep_angle_deg": round(math.degrees(self.sweep_angle_rad), 9),
+            "hub_rim_mm": round(self.hub_rim_m * 1e3, 9),
+            "ring_rim_mm": round(self.ring_rim_m * 1e3, 9),
+            "fillet_radius_mm": round(self.fillet_radius_m * 1e3, 9),
         }
 
     @classmethod

@@ -21,6 +21,7 @@ from .geometry import SpringGeometry
 from .material import Material
 from .mesh import mesh_spring_2d
 from .sweep import DesignTarget, SweepConfig, sweep
+from .tolerance import print_tolerances
 
 STOP_DEFLECTION_DEG = 12.0  # the curve's range: SpringConfig.hard_stop_deg's default [deg]
 CURVE_STEP_DEG = 0.5  # [deg]
@@ -168,6 +169,7 @@ def design(
     deflection_deg = math.degrees(config.design_deflection_rad)
     record = summarise(geometry, material, result, target.max_torque_nm,
                        target.stiffness_nm_per_rad, deflection_deg)  # fmt: skip
+    record["tolerance"] = print_tolerances(geometry, material, result.stiffness_nm_per_rad)
     record["design"]["swept"] = len(rows)
     record["design"]["feasible"] = sum(r["status"] == "feasible" for r in rows)
     record["design"]["sweep_s"] = round(time.perf_counter() - start, 1)
@@ -200,6 +202,7 @@ def analyse(path: Path, out: Path | None, max_torque_nm: float | None) -> dict:
     target = data.get("design", {}).get("target_ks_nm_per_deg")
     record = summarise(geometry, material, result, torque,
                        None if target is None else target * 180.0 / math.pi)  # fmt: skip
+    record["tolerance"] = print_tolerances(geometry, material, result.stiffness_nm_per_rad)
     if out is not None:
         record["files"] = write_design_folder(out, geometry, material, result, record)
     return record

@@ -173,9 +173,10 @@ REACH_MARGIN = 0.1  # the corners' stiffness is trusted to 10 % as the envelope'
 
 
 def _check_reachable(target, material, config, base) -> None:
-    """Stiffness grows with coil thickness and axial thickness; with the spire count it falls
-    for a spiral and rises for parallel arms: the four corners of (spires, coil) per family,
-    at the thickest and thinnest print, bound the envelope. Four FEA solves per family."""
+    """Stiffness grows with coil thickness, axial thickness and the spire count (more arms in
+    parallel, each with less room to sweep; tests/test_design_fea.py measures it): the four
+    corners of (spires, coil) per family, at the thickest and thinnest print, bound the envelope.
+    Four FEA solves per family."""
     goal = target.stiffness_nm_per_rad * math.pi / 180.0
     if target.thickness_m is None:
         t_lo, t_hi = config.min_thickness_m * 1e3, config.max_thickness_m * 1e3
