@@ -168,7 +168,7 @@ KEYS: dict[str, Key] = {
     "controller.gravity_feedforward": Key("-", "pre-deflect springs and servos by gravity"),
     "controller.velocity_feedforward": Key("-", "lead the goal by the servo's time constant"),
     "servos.*.model": Key(
-        "-", "Dynamixel model (sea_arm/catalogue.py)", DATASHEET, choices=tuple(DYNAMIXEL)
+        "-", "Dynamixel model (sea_arm/catalogue/dynamixel.py)", DATASHEET, choices=tuple(DYNAMIXEL)
     ),  # fmt: skip
     "servos.*.supply_v": Key(
         "V",
