@@ -100,7 +100,8 @@ def _run(scenario, config, options, robot, progress) -> dict:
         temperature_limit = bench.get("temperature_limit")
         limits = Limits(config, options, servo_belief.lower_rad, servo_belief.upper_rad,
                         temperature_limit)  # fmt: skip
-        limits.check(bench.read(), 0.0, 0.0)  # nothing is enabled past a tripped limit
+        # nothing is enabled past a tripped limit
+        limits.check(_read(bench, options, 0.0, "before torque on"), 0.0, 0.0)
         written = bench.configure()
         guard = TorqueGuard(bench.bus, [options.servo_id], bench.table["torque_enable"].address,
                             bench.table["led"].address, options.watchdog)  # fmt: skip
@@ -111,7 +112,7 @@ def _run(scenario, config, options, robot, progress) -> dict:
         robot.reset({JOINT: start_ref})  # the brain's feedforward and estimator from rest
         ff0 = robot.feedforward({JOINT: start_ref})[0][JOINT]
         goal0 = servo_belief.set_goal(start_ref + ff0)
-        first = bench.read()
+        first = _read(bench, options, 0.0, "at torque on")
         _move(bench, limits, first.motor_rad, goal0, options, dt)
         state = "running"
         bench.put("led", 1)
@@ -185,18 +186,45 @@ def _best_effort_off(bench: BenchOnBus) -> bool:
                       bench.table["led"].address)  # fmt: skip
 
 
+def _read(bench: BenchOnBus, options: HardwareOptions, t: float, when: str):
+    """One reading, asked again after a lost status packet up to ``max_missed_reads`` times (as
+    the run's loop tolerates them), then a :class:`HardwareLimitError`."""
+    for missed in range(options.max_missed_reads + 1):
+        try:
+            return bench.read()
+        except BusError as err:
+            if missed == options.max_missed_reads:
+                raise HardwareLimitError(
+                    f"hardware limit at t = {t:.2f} s ({when}): {err} ({missed + 1} reads in a row)"
+                ) from None
+    raise AssertionError("unreachable")
+
+
 def _move(bench, limits, start_rad, goal_rad, options, dt) -> None:
     """A minimum-jerk goal ramp to the start pose, then hold it."""
     steps = max(1, int(round(options.move_s / dt)))
     hold = int(round(options.settle_s / dt))
     t0 = time.perf_counter()
+    missed = 0  # lost status packets in a row
     for k in range(steps + hold):
         deadline = t0 + k * dt
         while (now := time.perf_counter()) < deadline:
             time.sleep(min(0.0005, deadline - now))
         share = minimum_jerk(min(1.0, (k + 1) / steps))[0]
         bench.write_goal(start_rad + share * (goal_rad - start_rad))
-        limits.check(bench.read(), -options.move_s - options.settle_s + k * dt, dt)
+        t = -options.move_s - options.settle_s + k * dt
+        try:
+            reading = bench.read()
+            missed = 0
+        except BusError as err:  # a lost status packet, as in the run: hold, count, then stop
+            missed += 1
+            if missed > options.max_missed_reads:
+                raise HardwareLimitError(
+                    f"hardware limit at t = {t:.2f} s (moving to the start pose): {err} "
+                    f"({missed} reads in a row)"
+                ) from None
+            continue
+        limits.check(reading, t, dt)
 
 
 LOG_KEYS = ("time_s", "controller_tick", f"{JOINT}.arm_rad", f"{JOINT}.motor_rad",
