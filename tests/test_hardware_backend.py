@@ -186,3 +186,35 @@ def test_the_latency_timer_is_read_where_linux_shows_it(tmp_path, monkeypatch):
     assert check.latency_timer_ms("/dev/ttyACM7") is None  # not a USB-serial tty
     note = check.latency_note("/dev/ttyUSB0", 16, 16.0)
     assert note.startswith("warning:") and "16 ms" in note and "--latency-timer-ms 1" in note
+
+
+def test_the_loop_pays_the_bus_timing_the_model_predicts(tmp_path):
+    # the emulator holds each status packet for its bytes, the Return Delay Time and a 12 ms
+    # latency timer, as an FTDI adapter does: hw run's group read then takes what BusTiming
+    # says, and its 100 Hz loop stretches to it (the emulator's own config runs at 50 Hz, where
+    # that bus keeps its period)
+    from sea_arm.catalogue.bus_timing import BusTiming
+
+    emu = EmulatorProcess(
+        tmp_path,
+        "--set",
+        "controller.rate_hz=50",
+        "--set",
+        "bus.timed=true",
+        "--set",
+        "bus.latency_timer_ms=12",
+        "--set",
+        "bus.return_delay_us=500",
+    )
+    try:
+        run = hw_run(emu.port, tmp_path / "hw", *FAST_START)
+        _, err = run.communicate(timeout=180)
+        assert run.returncode == 0, err
+    finally:
+        emu.stop()
+    bus = json.loads((tmp_path / "hw" / "metrics.json").read_text())["bus"]
+    predicted = BusTiming.of(1, 2, 1, 1e6, 500.0, 12.0)  # the servo and the encoder
+    assert predicted.read_s * 1e3 <= bus["group_read_median_ms"] <= predicted.read_s * 1e3 + 3.0
+    # the loop's period: the read and the write, no longer the controller's 10 ms
+    assert bus["period_median_ms"] == pytest.approx(predicted.cycle_s * 1e3, abs=3.0)
+    assert bus["period_median_ms"] > 10.0 * 1.15

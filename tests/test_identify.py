@@ -85,8 +85,12 @@ def test_identified_toml_is_a_config_file(recordings, tmp_path, capsys):
     assert config.springs["bench"].ks_nm_per_deg == pytest.approx(
         summary["identified"]["ks_nm_per_deg"]["value"], rel=1e-3
     )
-    # the plant table of the recording's config.toml is never read
-    assert "plant" not in (out / "identified.toml").read_text()
+    # the plant table of the recording's config.toml is never read: identified.toml's holds
+    # only what identify measured (the readings' latency)
+    import tomllib
+
+    plant = tomllib.loads((out / "identified.toml").read_text()).get("plant", {})
+    assert set(plant) <= {"latency_ms"}
 
 
 def test_a_csv_of_the_recording_gives_the_same_fit(recordings, tmp_path):

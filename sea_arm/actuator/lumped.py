@@ -75,22 +75,52 @@ class LumpedSea:
         self.motor_limits_rad = motor_limits_rad
         self.motor_rad = self.motor_rad_s = self.arm_rad = self.arm_rad_s = 0.0
         self.servo_torque_nm = 0.0  # the last step's, for logs [N m]
+        self.half_backlash_rad = 0.5 * servo.backlash_rad
 
     def reset(self, motor_rad: float, arm_rad: float) -> None:
-        """At rest at these angles [rad]."""
+        """At rest at these angles [rad]: the horn at ``motor_rad`` (with backlash, the rotor
+        half the dead band behind it, on the spring's loaded side)."""
+        half = self.half_backlash_rad
+        if half and arm_rad != motor_rad:
+            side = 1.0 if arm_rad > motor_rad else -1.0
+            motor_rad -= side * half
         self.motor_rad, self.arm_rad = motor_rad, arm_rad
         self.motor_rad_s = self.arm_rad_s = 0.0
 
+    def _through_gear(self, motor: float, arm: float) -> tuple[float, float]:
+        """The horn's angle and the spring's deflection [rad] with the rotor at ``motor`` and
+        the arm at ``arm``: a massless horn inside the gear train's dead band goes with the
+        spring's end (SeaRobot's backlash model)."""
+        d = arm - motor
+        half = self.half_backlash_rad
+        if d > half:
+            return motor + half, d - half
+        if d < -half:
+            return motor - half, d + half
+        return arm, 0.0
+
     @property
     def deflection_rad(self) -> float:
-        return self.arm_rad - self.motor_rad
+        """The spring's deflection, what the spring encoder reads (arm minus horn) [rad]."""
+        return self._through_gear(self.motor_rad, self.arm_rad)[1]
+
+    @property
+    def horn_rad(self) -> float:
+        """The horn's angle, what the servo's encoder reads [rad]."""
+        return self._through_gear(self.motor_rad, self.arm_rad)[0]
 
     def step(self, dt_s: float, external_nm: float = 0.0) -> None:
         """Advance ``dt_s`` [s] with ``external_nm`` [N m] on the output."""
         motor, motor_rate = self.motor_rad, self.motor_rad_s
         arm, arm_rate = self.arm_rad, self.arm_rad_s
-        tau_spring = self.spring.torque(arm - motor, arm_rate - motor_rate)
-        tau_servo = self.servo.torque(motor, motor_rate)
+        if self.half_backlash_rad:
+            horn, deflection = self._through_gear(motor, arm)
+            rate = arm_rate - motor_rate
+            tau_spring = self.spring.torque(deflection, rate) if deflection else 0.0
+            tau_servo = self.servo.torque(horn, motor_rate)
+        else:
+            tau_spring = self.spring.torque(arm - motor, arm_rate - motor_rate)
+            tau_servo = self.servo.torque(motor, motor_rate)
         self.servo_torque_nm = tau_servo
         tau_out = tau_spring + external_nm
         if self.gravity_nm is not None:

@@ -48,7 +48,13 @@ VARIATIONS = {
     "plant_servo_torque_scale": (0.85, 1.1),  # unit spread and supply sag of the torque cap
     "plant_mass_scale": (0.9, 1.1),  # printed parts' mass tolerance
     "plant_payload_kg": (0.0, 0.2),  # a light object in the hand
+    # the servos beyond the ideal (plant.*, issue 30): realistic to worst case
+    "friction_scale": (0.0, 2.0),  # x the published friction (or a servo's own): none to twice
+    "backlash_deg": (0.0, 1.0),  # + backlash: the MX datasheets' 0.33 deg to a worn 1 deg
+    "latency_ms": (0.0, 20.0),  # + the readings' age: a tuned bus to FTDI's 16 ms default
+    "supply_drop_v": (0.0, 2.0),  # supply sag at a servo's stall current
 }
+PLANT_VARIATIONS = ("friction_scale", "backlash_deg", "latency_ms", "supply_drop_v")
 ROW_METRICS = (
     "peak_contact_force_n",
     "peak_servo_torque_nm",
@@ -94,6 +100,8 @@ def draw_samples(
     for name in vary:
         if name not in VARIATIONS:
             raise ConfigError("--vary", name, f"one of {', '.join(VARIATIONS)}")
+        if vary.count(name) > 1:
+            raise ConfigError("--vary", name, "each variation once")
     samples = []
     for k in range(count):
         rng = np.random.default_rng([seed, k])
@@ -132,6 +140,9 @@ def sample_config(base: Config, sample: Sample) -> Config:
     if springs:
         layer["springs"] = springs
     plant = {name[len("plant_") :]: value for name, value in v.items() if name.startswith("plant_")}
+    plant.update({name: value for name, value in v.items() if name in PLANT_VARIATIONS})
+    if "friction_scale" in v:  # around the published friction where a servo has none set
+        plant["published_friction"] = True
     if plant:
         layer["plant"] = plant
     return merge(base, layer)

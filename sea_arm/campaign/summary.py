@@ -6,6 +6,8 @@ from __future__ import annotations
 import shlex
 from pathlib import Path
 
+import numpy as np
+
 from ..io.outputs import refuse_link, write_atomic
 from ..world.population import RANGES, Person
 from .samples import CRITERIA, VARIATIONS, Sample, sample_config
@@ -64,9 +66,53 @@ def summarise(rows: dict[int, dict], scenario, sets, out: Path, seed, samples) -
         # closest calls to each criterion's bound (CLOSEST_CALLS each); each with its replay
         "worst_cases": worst_cases,
     }
+    effects = by_variation(finished)
+    if effects:
+        summary["by_variation"] = effects
     if finished:
         _envelope_figure(finished, out / "envelope.png")
     return summary
+
+
+VARIATION_BINS = 3
+
+
+def by_variation(finished: list[dict]) -> dict:
+    """Each numeric variation's effect on the safety criteria: the rows in thirds of its drawn
+    range, with each third's safe share, servo overloads, largest spring deflection and peak
+    contact force."""
+
+    out = {}
+    for name, spec in VARIATIONS.items():
+        if isinstance(spec, list):
+            continue
+        rows = [r for r in finished if isinstance(r.get("params"), dict) and name in r["params"]]
+        if not rows:
+            continue
+        low, high = spec
+        bins = []
+        for k in range(VARIATION_BINS):
+            a = low + (high - low) * k / VARIATION_BINS
+            b = low + (high - low) * (k + 1) / VARIATION_BINS
+            chosen = [r for r in rows if a <= r["params"][name] < b
+                      or (k == VARIATION_BINS - 1 and r["params"][name] == b)]  # fmt: skip
+            metrics = [r["metrics"] for r in chosen]
+            bins.append({
+                "range": [a, b],
+                "rows": len(chosen),
+                "safe": sum(bool(r["ok"]) for r in chosen),
+                "overloads": sum(any(m["servo_overload"].values()) for m in metrics),
+                "peak_spring_deflection_deg": max(
+                    (max(m["peak_spring_deflection_deg"].values(), default=0.0)
+                     for m in metrics), default=None),
+                "median_spring_deflection_deg": float(np.median(
+                    [max(m["peak_spring_deflection_deg"].values(), default=0.0)
+                     for m in metrics])) if metrics else None,
+                "peak_contact_force_n": max((m["peak_contact_force_n"] for m in metrics),
+                                            default=None),
+            })  # fmt: skip
+        out[name] = bins
+    return out
 
 
 LISTED_FAILURES = 50  # failing runs listed (and given a replay file) in a summary

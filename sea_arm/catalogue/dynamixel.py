@@ -121,6 +121,12 @@ class DynamixelDatasheet:
     no_load_current_a: float = 0.0  # [A] (P series; 0 where the datasheet gives none)
     limit_a_per_unit: float | None = None  # [A] per Current Limit unit; None: Torque Limit
     continuous_torque_nm: float | None = None  # [N m] the datasheet's continuous rating
+    # gear-train friction at the output, the servo model's default (SERVO_FRICTION below)
+    coulomb_friction_nm: float = 0.0
+    viscous_friction_nm_s_per_rad: float = 0.0
+    friction_source: str = "none known"
+    backlash_deg: float | None = None  # the datasheet's (MX: 20 arcmin); None where none given
+    temperature_limit_c: float = 80.0  # the Temperature Limit register's default (e-manual)
 
     def at_supply(self, supply_v: float) -> tuple[float, float]:
         """Stall torque [N m] and no-load speed [rad/s] at ``supply_v`` [V], linear in between."""
@@ -142,6 +148,15 @@ class DynamixelDatasheet:
                     for row in (self.stall_torque_nm, self.no_load_speed_rad_s, currents)
                 )
         return self.stall_torque_nm[-1], self.no_load_speed_rad_s[-1], currents[-1]
+
+    def winding_resistance_ohm(self, supply_v: float) -> float:
+        """The motor's terminal resistance as the datasheet's stall point gives it, supply over
+        stall current [ohm] (the driver's resistance included). The P series publish no stall
+        current: the line's stall torque over the torque constant, plus the no-load current."""
+        stall, _, current = self._interpolate(supply_v)
+        if current <= 0.0 and self.torque_constant_nm_per_a:
+            current = stall / self.torque_constant_nm_per_a + self.no_load_current_a
+        return supply_v / current if current > 0 else math.inf
 
     def torque_constant(self, supply_v: float) -> float:
         """Output torque per motor current [N m/A] at ``supply_v`` [V]."""
@@ -182,6 +197,37 @@ def _line_stall_nm(no_load_rpm: float, continuous_rpm: float, continuous_nm: flo
 # magnitude of Maxon's 4-pole BLDC motors of that power (modelling choice; the e-manual's
 # "Moment of Inertia" sheet is a download we could not read).
 _MX28_ROTOR_KG_M2 = 0.004 / 193.0**2
+
+# Gear-train friction at the output: Coulomb [N m] and viscous [N m s/rad] (the servo model's
+# DynamixelServo.friction_nm; the torque-speed line's own back-EMF slope is apart). MX-64 and
+# MX-106: identified by Rhoban/bam on a pendulum bench, its model "m1" (Coulomb + viscous;
+# params/mx64/m1.json friction_base 0.0904, friction_viscous 0.0117; params/mx106/m1.json
+# 0.1035, 0.0352). Every other model: a modelling choice, the MX-64's values in proportion to
+# the stall torque at the recommended supply (the same gear-train efficiency): no identified
+# value exists for them.
+_BAM_M1 = {"MX-64": (0.0904, 0.0117), "MX-106": (0.1035, 0.0352)}
+_BAM_SOURCE = "Rhoban/bam params/{}/m1.json (identified, pendulum bench)"
+_STALL_AT_NOMINAL_NM = {
+    "MX-28": 2.5, "MX-64": 6.0, "MX-106": 8.4, "XM430-W350": 4.1, "XM540-W270": 10.6,
+    "XH540-V270": 9.2, "PH54-100-S500-R": _line_stall_nm(33.3, 29.2, 25.3),
+    "PH54-200-S500-R": _line_stall_nm(33.1, 29.0, 44.7),
+}  # fmt: skip
+
+
+def _friction(name: str) -> dict:
+    """The catalogue entry's friction defaults and their source."""
+    if name in _BAM_M1:
+        coulomb, viscous = _BAM_M1[name]
+        source = _BAM_SOURCE.format(name.lower().replace("-", ""))
+    else:
+        share = _STALL_AT_NOMINAL_NM[name] / _STALL_AT_NOMINAL_NM["MX-64"]
+        coulomb, viscous = (round(v * share, 5) for v in _BAM_M1["MX-64"])
+        source = (f"modelling choice: the MX-64's identified friction x {share:.3g} (stall torque "
+                  "ratio)")  # fmt: skip
+    return {"coulomb_friction_nm": coulomb, "viscous_friction_nm_s_per_rad": viscous,
+            "friction_source": source}  # fmt: skip
+
+
 _MX106_ROTOR_KG_M2 = 0.0266 / 225.0**2
 
 DYNAMIXEL: dict[str, DynamixelDatasheet] = {
@@ -189,14 +235,17 @@ DYNAMIXEL: dict[str, DynamixelDatasheet] = {
     "MX-28": DynamixelDatasheet(
         "MX-28", MX_PROTOCOL1, 193.0, (11.1, 12.0, 14.8), (2.3, 2.5, 3.1),
         (50 * RPM, 55 * RPM, 67 * RPM), 0.077, 0.004, default_limit=PAPER_TORQUE_LIMIT_REGISTER,
+        stall_current_a=(1.3, 1.4, 1.7), backlash_deg=20 / 60, **_friction("MX-28"),
     ),
     "MX-64": DynamixelDatasheet(
         "MX-64", MX_PROTOCOL1, 200.0, (11.1, 12.0, 14.8), (5.5, 6.0, 7.3),
         (58 * RPM, 63 * RPM, 78 * RPM), 0.135, 0.012, default_limit=PAPER_TORQUE_LIMIT_REGISTER,
+        stall_current_a=(3.9, 4.1, 5.2), backlash_deg=20 / 60, **_friction("MX-64"),
     ),
     "MX-106": DynamixelDatasheet(
         "MX-106", MX_PROTOCOL1, 225.0, (11.1, 12.0, 14.8), (8.0, 8.4, 10.0),
         (41 * RPM, 45 * RPM, 55 * RPM), 0.153, 0.0266, default_limit=PAPER_TORQUE_LIMIT_REGISTER,
+        stall_current_a=(4.8, 5.2, 6.3), backlash_deg=20 / 60, **_friction("MX-106"),
     ),
     # --- X, protocol 2.0 ------------------------------------------------------------------------
     # xm430-w350.md: 353.5:1; stall 3.8 / 4.1 / 4.8 N m at 11.1 / 12 / 14.8 V (2.1 / 2.3 / 2.7 A);
@@ -207,6 +256,7 @@ DYNAMIXEL: dict[str, DynamixelDatasheet] = {
         (43 * RPM, 46 * RPM, 57 * RPM), 0.082, _MX28_ROTOR_KG_M2 * 353.5**2,
         limit_register_max=1193, default_limit=1193, default_p_gain=800,
         stall_current_a=(2.1, 2.3, 2.7), limit_a_per_unit=2.69e-3,
+        **_friction("XM430-W350"),
     ),
     # xm540-w270.md: 272.5:1; stall 10.0 / 10.6 / 12.9 N m at 11.1 / 12 / 14.8 V (4.2 / 4.4 /
     # 5.5 A, 2.381 / 2.409 / 2.345 N m/A); no-load 28 / 30 / 37 rpm; 165 g; Current Limit
@@ -216,6 +266,7 @@ DYNAMIXEL: dict[str, DynamixelDatasheet] = {
         (28 * RPM, 30 * RPM, 37 * RPM), 0.165, _MX106_ROTOR_KG_M2 * 272.5**2,
         limit_register_max=2047, default_limit=2047, default_p_gain=800,
         stall_current_a=(4.2, 4.4, 5.5), limit_a_per_unit=2.69e-3,
+        **_friction("XM540-W270"),
     ),
     # xh540-v270.md: 272.5:1; stall 9.2 N m at 24 V (2.4 A, 3.833 N m/A); no-load 34 rpm; 24 V
     # only; 165 g; Current Limit 0 ~ 2,047 (default 2,047); Position P Gain default 800
@@ -224,6 +275,7 @@ DYNAMIXEL: dict[str, DynamixelDatasheet] = {
         _MX106_ROTOR_KG_M2 * 272.5**2, nominal_supply_v=24.0,
         limit_register_max=2047, default_limit=2047, default_p_gain=800,
         stall_current_a=(2.4,), torque_constant_nm_per_a=3.833, limit_a_per_unit=2.69e-3,
+        **_friction("XH540-V270"),
     ),
     # --- P, protocol 2.0 ------------------------------------------------------------------------
     # ph54-100-s500-r.md: 501.923:1; 1,003,846 pulse/rev; 24 V; no-load 33.3 rpm at 1.13 A;
@@ -236,6 +288,7 @@ DYNAMIXEL: dict[str, DynamixelDatasheet] = {
         nominal_supply_v=24.0, limit_register_max=15_900, default_limit=5_500,
         default_p_gain=502, torque_constant_nm_per_a=25.3 / (5.5 - 1.13),
         no_load_current_a=1.13, limit_a_per_unit=1.0e-3, continuous_torque_nm=25.3,
+        **_friction("PH54-100-S500-R"),
     ),
     # ph54-200-s500-r.md: 501.923:1; 1,003,846 pulse/rev; 24 V; no-load 33.1 rpm at 1.65 A;
     # continuous 44.7 N m at 29.0 rpm and 9.3 A; 855 g; Current Limit 0 ~ 22,740 mA; Position P
@@ -246,6 +299,7 @@ DYNAMIXEL: dict[str, DynamixelDatasheet] = {
         nominal_supply_v=24.0, limit_register_max=22_740, default_limit=9_300,
         default_p_gain=314, torque_constant_nm_per_a=44.7 / (9.3 - 1.65),
         no_load_current_a=1.65, limit_a_per_unit=1.0e-3, continuous_torque_nm=44.7,
+        **_friction("PH54-200-S500-R"),
     ),
 }  # fmt: skip
 

@@ -69,6 +69,17 @@ def cmd_campaign(args) -> int:
             peak, design = entry["peak_deflection_deg"], entry["design_deflection_deg"]
             text += f"; deflection up to {peak:.1f}/{design:g} deg, {entry['past_design']} past it"
         print(text)
+    for name, bins in summary.get("by_variation", {}).items():
+        print(f"  by {name} (thirds of its range): safe, overloads, largest deflection (its "
+              "median), peak contact force")  # fmt: skip
+        for b in bins:
+            if not b["rows"]:
+                continue
+            print(f"    {b['range'][0]:7.3g} - {b['range'][1]:<7.3g} "
+                  f"{b['safe']:4d}/{b['rows']:<4d} "
+                  f"{b['overloads']:3d} overloads  {b['peak_spring_deflection_deg']:5.1f} deg "
+                  f"({b['median_spring_deflection_deg']:.1f})  "
+                  f"{b['peak_contact_force_n']:5.1f} N")  # fmt: skip
     failures = [c for c in summary["worst_cases"] if c["kind"] == "failure"]
     if failures:
         shown = failures[:10]
@@ -118,7 +129,8 @@ def add_parser(sub, names: list[str]) -> None:
         "--vary",
         action="append",
         metavar="NAME",
-        help="also vary: tau0_scale, ks_scale, damping_scale, controller_mode, and the hardware "
+        help="also vary: tau0_scale, ks_scale, damping_scale, controller_mode, the servos beyond "
+        "the ideal: friction_scale, backlash_deg, latency_ms, supply_drop_v, and the hardware "
         "against the belief: plant_ks_scale, plant_damping_scale, plant_servo_torque_scale, "
         "plant_mass_scale, plant_payload_kg",
     )

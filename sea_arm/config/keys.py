@@ -202,16 +202,65 @@ KEYS: dict[str, Key] = {
     "servos.*.coulomb_friction_nm": Key(
         "N m",
         "gear-train Coulomb friction at the output (plant only)",
-        "modelling choice: 0 (ideal); Rhoban/bam identified MX-64/MX-106 friction",
+        "0 (ideal); plant.published_friction: Rhoban/bam m1 identified (MX-64 0.0904, MX-106 "
+        "0.1035), the others a modelling choice (the MX-64's x stall-torque ratio)",
         0.0,
         20.0,
     ),  # fmt: skip
     "servos.*.viscous_friction_nm_s_per_rad": Key(
         "N m s/rad",
-        "gear-train viscous friction at the output (plant only)",
-        "modelling choice: 0 (ideal)",
+        "gear-train viscous friction at the output, beyond the motor's back-EMF (plant only)",
+        "0 (ideal); published: Rhoban/bam m1 (MX-64 0.0117, MX-106 0.0352), others a modelling "
+        "choice",
         0.0,
         20.0,
+    ),  # fmt: skip
+    "servos.*.load_friction_ratio": Key(
+        "-",
+        "extra Coulomb friction per N m of the motor's torque (plant only)",
+        "modelling choice: 0; bam's load-dependent models (m3-m6) fit 0-0.23",
+        0.0,
+        0.99,
+    ),  # fmt: skip
+    "servos.*.backlash_deg": Key(
+        "deg",
+        "dead band between rotor and horn; the servo's encoder reads the horn (plant only)",
+        "0 (ideal); the MX datasheets give 20 arcmin (0.33 deg)",
+        0.0,
+        10.0,
+    ),  # fmt: skip
+    "servos.*.supply_resistance_ohm": Key(
+        "ohm",
+        "the supply's internal resistance seen by this servo: the line and the cap sag with "
+        "current (plant only)",
+        "0: a stiff supply; a bench supply's leads 0.1-0.5 ohm",
+        0.0,
+        100.0,
+    ),  # fmt: skip
+    "servos.*.winding_thermal_resistance_k_per_w": Key(
+        "K/W",
+        "winding-to-ambient thermal resistance of the first-order temperature (0: off)",
+        "modelling choice: 0 (off); small coreless motors 10-30 K/W",
+        0.0,
+        1000.0,
+    ),  # fmt: skip
+    "servos.*.winding_thermal_time_constant_s": Key(
+        "s",
+        "the winding temperature's time constant",
+        "modelling choice: 60 s",
+        0.0,
+        1e5,
+        low_open=True,
+    ),  # fmt: skip
+    "servos.*.ambient_temperature_c": Key(
+        "degC", "ambient (and starting) temperature", "a room", -40.0, 79.0
+    ),  # fmt: skip
+    "servos.*.temperature_limit_c": Key(
+        "degC",
+        "Temperature Limit: the servo shuts its torque off above it",
+        "e-manual: 80 degC by default",
+        0.0,
+        100.0,
     ),  # fmt: skip
     "servos.*.stribeck_friction_nm": Key(
         "N m",
@@ -278,6 +327,35 @@ KEYS: dict[str, Key] = {
     "plant.damping_scale": Key("-", "hardware spring damping / believed", "", 0.2, 5.0),
     "plant.servo_torque_scale": Key("-", "hardware servo cap / believed", "", 0.2, 5.0),
     "plant.mass_scale": Key("-", "hardware link masses / believed", "", 0.2, 5.0),
+    "plant.published_friction": Key(
+        "-", "servos with no friction of their own get their model's published friction"
+    ),  # fmt: skip
+    "plant.friction_scale": Key(
+        "-", "hardware servo friction / configured (0: frictionless)", "", 0.0, 5.0
+    ),  # fmt: skip
+    "plant.backlash_deg": Key(
+        "deg", "backlash added to every servo's", "the MX datasheets: 0.33 deg", 0.0, 10.0
+    ),  # fmt: skip
+    "plant.latency_ms": Key(
+        "ms",
+        "extra age of every reading when the controller gets it",
+        "FTDI's default latency timer is 16 ms",
+        0.0,
+        200.0,
+    ),  # fmt: skip
+    "plant.supply_drop_v": Key(
+        "V", "supply sag when a servo draws its stall current", "a weak supply: 1-2 V", 0.0, 6.0
+    ),  # fmt: skip
+    "bus.timed": Key("-", "readings and goals wait for the bus (false: an ideal bus)"),
+    "bus.baud_rate": Key(
+        "bit/s", "the bus's baud rate", "e-manual: MX 8000 bps-4.5 Mbps", 9600, 10_500_000
+    ),  # fmt: skip
+    "bus.return_delay_us": Key(
+        "us", "Return Delay Time register x 2 us", "e-manual: 0-254 x 2 us (factory 500)", 0, 508
+    ),  # fmt: skip
+    "bus.latency_timer_ms": Key(
+        "ms", "the USB-serial adapter's latency timer", "FTDI default 16 ms; set it to 1", 0, 255
+    ),  # fmt: skip
     "plant.payload_kg": Key(
         "kg", "a point mass in the hand", "an object a social robot holds", 0, 2
     ),  # fmt: skip
@@ -413,6 +491,30 @@ KEYS: dict[str, Key] = {
     "scenario.goal_step_deg": Key(
         "deg", "the servo's step out and back, nobody touching", "the bench's travel", -100, 100
     ),  # fmt: skip
+    "scenario.goal_steps": Key("-", "out-and-back goal steps (the latency's fit)", "", 1, 100),
+    "scenario.ramp_speeds_deg_s": Key(
+        "deg/s",
+        "goal ramp speeds of the friction fit, nobody touching",
+        "below the servo's no-load speed",
+        0,
+        200,
+        low_open=True,
+    ),  # fmt: skip
+    "scenario.ramp_deg": Key(
+        "deg", "each friction ramp's travel", "the bench's travel", 0, 90, low_open=True
+    ),  # fmt: skip
+    "scenario.reversal_torque_nm": Key(
+        "N m",
+        "amplitude of the slow push of the backlash fit",
+        "inside the design range",
+        0,
+        1.0,
+        low_open=True,
+    ),  # fmt: skip
+    "scenario.reversal_frequency_hz": Key(
+        "Hz", "the slow push's frequency", "far below the spring mode", 0, 5, low_open=True
+    ),  # fmt: skip
+    "scenario.reversals": Key("-", "zero crossings of the slow push (0: none)", "", 0, 1000),
 }
 
 

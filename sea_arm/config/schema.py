@@ -8,6 +8,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
+from ..catalogue.bus_timing import BusTiming
 from ..catalogue.dynamixel import DYNAMIXEL
 from ..catalogue.paper import (
     PAPER_DESIGN_DEFLECTION_DEG,
@@ -155,15 +156,34 @@ class ServoConfig:
     p_gain: int | None = None  # Position P Gain register (MX Kp = P/8; X, P: K_PP = P/128)
     i_gain: int = 0  # MX Ki = I x 1000/2048; X, P: K_PI = I/65536
     d_gain: int = 0  # MX Kd = D x 4/1000; X, P: K_PD = D/16
-    # Gear-train friction at the output (plant only; the controller's belief has none): Coulomb,
-    # viscous and a Stribeck breakaway excess fading over stribeck_velocity_rad_s
-    # (DynamixelServo.friction_nm). 0: none, the ideal servo.
+    # The hardware beyond the ideal servo (plant only: the controller's belief has none of it).
+    # Gear-train friction at the output (DynamixelServo.friction_nm): Coulomb, viscous, a
+    # Stribeck breakaway excess fading over stribeck_velocity_rad_s and a load-dependent share of
+    # the motor's torque; 0 (the ideal servo) unless set, or plant.published_friction gives a
+    # servo without its own the model's published values (catalogue: identified for the MX-64
+    # and MX-106, a modelling choice for the rest).
     coulomb_friction_nm: float = 0.0
     viscous_friction_nm_s_per_rad: float = 0.0
     stribeck_friction_nm: float = 0.0
     stribeck_velocity_rad_s: float = 0.1
+    load_friction_ratio: float = 0.0
+    # the gear train's dead band between rotor and horn (the datasheet's MX backlash is 0.33 deg;
+    # 0: none), the supply's internal resistance seen by this servo [ohm] (0: a stiff supply) and
+    # the winding's first-order temperature (thermal resistance to ambient [K/W], 0: off; time
+    # constant [s]), which shuts the servo's torque off at the Temperature Limit
+    backlash_deg: float = 0.0
+    supply_resistance_ohm: float = 0.0
+    winding_thermal_resistance_k_per_w: float = 0.0
+    winding_thermal_time_constant_s: float = 60.0
+    ambient_temperature_c: float = 25.0
+    temperature_limit_c: float | None = None
     # the keys that follow the model when it changes (config.from_dict)
-    MODEL_DEPENDENT: ClassVar[tuple[str, ...]] = ("supply_v", "torque_limit", "p_gain")
+    MODEL_DEPENDENT: ClassVar[tuple[str, ...]] = (
+        "supply_v",
+        "torque_limit",
+        "p_gain",
+        "temperature_limit_c",
+    )
 
     def __post_init__(self):
         _check(self.model in DYNAMIXEL, "model", self.model, f"one of {', '.join(DYNAMIXEL)}")
@@ -172,6 +192,7 @@ class ServoConfig:
             "supply_v": sheet.nominal_supply_v,
             "torque_limit": sheet.default_limit,
             "p_gain": sheet.default_p_gain,
+            "temperature_limit_c": sheet.temperature_limit_c,
         }
         for name, value in defaults.items():
             if getattr(self, name) is None:
@@ -200,9 +221,23 @@ class ServoConfig:
             )
         _check(self.p_gain > 0, "p_gain", self.p_gain, "must be > 0 to hold a position")
         for name in ("coulomb_friction_nm", "viscous_friction_nm_s_per_rad",
-                     "stribeck_friction_nm"):  # fmt: skip
+                     "stribeck_friction_nm", "load_friction_ratio", "backlash_deg",
+                     "supply_resistance_ohm", "winding_thermal_resistance_k_per_w"):  # fmt: skip
             value = getattr(self, name)
             _check(value >= 0 and math.isfinite(value), name, value, "a finite number >= 0")
+        _check(self.load_friction_ratio < 1.0, "load_friction_ratio", self.load_friction_ratio,
+               "below 1 (a share of the motor's torque)")  # fmt: skip
+        _check(self.backlash_deg <= 10.0, "backlash_deg", self.backlash_deg,
+               "at most 10 deg (a gear train, not a clutch)")  # fmt: skip
+        _check(self.winding_thermal_time_constant_s > 0, "winding_thermal_time_constant_s",
+               self.winding_thermal_time_constant_s, "a number > 0 [s]")  # fmt: skip
+        _check(-40.0 <= self.ambient_temperature_c < self.temperature_limit_c,
+               "ambient_temperature_c", self.ambient_temperature_c,
+               f"from -40 to below temperature_limit_c ({self.temperature_limit_c:g})")  # fmt: skip
+        if self.supply_resistance_ohm > 0:
+            _check(math.isfinite(sheet.winding_resistance_ohm(self.supply_v)),
+                   "supply_resistance_ohm", self.supply_resistance_ohm,
+                   f"0: the {self.model}'s datasheet gives no stall current")  # fmt: skip
         _check(self.stribeck_velocity_rad_s > 0 and math.isfinite(self.stribeck_velocity_rad_s),
                "stribeck_velocity_rad_s", self.stribeck_velocity_rad_s, "a number > 0")  # fmt: skip
 
@@ -332,6 +367,15 @@ class PlantConfig:
     servo_torque_scale: float = 1.0  # x every servo's torque cap (unit spread, supply sag)
     mass_scale: float = 1.0  # x every link's mass and inertia
     payload_kg: float = 0.0  # a point mass in the hand (arm: palm; bench: arm tip)
+    # the servos as they really are (campaign factors; the defaults leave them ideal):
+    # true: a servo with no friction of its own gets its model's published friction (catalogue)
+    published_friction: bool = False
+    friction_scale: float = 1.0  # x every servo's friction (0: frictionless)
+    backlash_deg: float = 0.0  # + every servo's backlash_deg
+    latency_ms: float = 0.0  # + every reading's age when the controller gets it (the bus's own)
+    # the supply sags by this much when a servo draws its stall current (each servo's supply
+    # resistance + this / its stall current)
+    supply_drop_v: float = 0.0
 
     def __post_init__(self):
         low, high = PLANT_SCALE_RANGE
@@ -344,6 +388,10 @@ class PlantConfig:
             self.payload_kg,
             f"within {PAYLOAD_RANGE_KG[0]}-{PAYLOAD_RANGE_KG[1]} kg",
         )
+        for name, high in (("friction_scale", 5.0), ("backlash_deg", 10.0), ("latency_ms", 200.0),
+                           ("supply_drop_v", 6.0)):  # fmt: skip
+            value = getattr(self, name)
+            _check(math.isfinite(value) and 0.0 <= value <= high, name, value, f"within 0-{high:g}")
 
 
 # The safety population's uniform ranges (sources in sea_arm/world/population.py), each [low, high];
@@ -409,6 +457,35 @@ class LogConfig:
 
 
 @dataclass(frozen=True)
+class BusConfig:
+    """The Dynamixel bus between the controller and the servos (catalogue/bus_timing.py).
+    ``timed = false``: an ideal bus, readings and goals without delay. The defaults are a tuned
+    bench (1 Mbps, Return Delay Time 0, the adapter's latency timer set to 1 ms); the factory's
+    are 57,600 bps (MX), 500 us and 16 ms, too slow for a 100 Hz loop."""
+
+    timed: bool = False
+    baud_rate: float = 1_000_000.0  # [bit/s]
+    return_delay_us: float = 0.0  # the Return Delay Time register x 2 us
+    latency_timer_ms: float = 1.0  # the USB-serial adapter's (FTDI default 16)
+
+    def __post_init__(self):
+        _check(isinstance(self.timed, bool), "timed", self.timed, "true or false")
+        _check(math.isfinite(self.baud_rate) and 9600 <= self.baud_rate <= 10_500_000,
+               "baud_rate", self.baud_rate,
+               "a Dynamixel baud rate, 9600-10500000 bit/s")  # fmt: skip
+        _check(0 <= self.return_delay_us <= 508, "return_delay_us", self.return_delay_us,
+               "0-508 us (the register's 0-254 x 2 us)")  # fmt: skip
+        _check(0 <= self.latency_timer_ms <= 255, "latency_timer_ms", self.latency_timer_ms,
+               "0-255 ms (the adapter's range)")  # fmt: skip
+
+    def timing(self, servos: dict[str, ServoConfig], springs: int) -> BusTiming:
+        protocol = max((int(float(DYNAMIXEL[s.model].table.protocol)) for s in servos.values()),
+                       default=1)  # fmt: skip
+        return BusTiming.of(protocol, len(servos) + springs, len(servos), self.baud_rate,
+                            self.return_delay_us, self.latency_timer_ms)  # fmt: skip
+
+
+@dataclass(frozen=True)
 class ArmConfig:
     # Single-joint mode of the bench scenarios: run the paper's 1-DOF experiment on this SEA joint
     # of the arm, every other joint held in the zero pose (both SEA axes horizontal). "" = off.
@@ -431,6 +508,7 @@ class Config:
     arm: ArmConfig = field(default_factory=ArmConfig)
     log: LogConfig = field(default_factory=LogConfig)
     plant: PlantConfig = field(default_factory=PlantConfig)
+    bus: BusConfig = field(default_factory=BusConfig)
     population: PopulationConfig = field(default_factory=PopulationConfig)
     scenario: Any = None
 
@@ -456,6 +534,18 @@ class Config:
             self.physics.rate_hz,
             f"a whole multiple of controller.rate_hz ({self.controller.rate_hz:g} Hz)",
         )
+        if self.bus.timed and self.servos:
+            timing = self.bus.timing(self.servos, len(self.springs))
+            period_ms = 1e3 / self.controller.rate_hz
+            _check(
+                timing.cycle_s * 1e3 <= period_ms,
+                "bus.latency_timer_ms",
+                self.bus.latency_timer_ms,
+                f"a bus that keeps the controller's {period_ms:g} ms period: a period's reads "
+                f"and writes take {timing.cycle_s * 1e3:.2f} ms at {self.bus.baud_rate:g} bit/s "
+                "(set the adapter's latency timer to 1 ms, a faster baud rate, or a lower "
+                "controller.rate_hz)",
+            )
         per_log = self.physics.rate_hz / self.log.rate_hz
         per_control = self.log.rate_hz / self.controller.rate_hz
         _check(

@@ -46,7 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from ..actuator.lumped import LumpedSea, sinusoidal_gravity
-from ..actuator.servo import DynamixelServo
+from ..actuator.servo import DynamixelServo, plant_servo_config
 from ..actuator.spring import SpringModel
 from ..catalogue.dynamixel import DYNAMIXEL
 from ..config.schema import Config, ServoConfig
@@ -199,8 +199,20 @@ class Emulator:
         lower, upper = model.position_limits[f"{JOINT}_motor"]
         self.dt_s = 1.0 / cfg.physics.rate_hz
         # the servo's registers set its gains and cap (see _sync_servo)
-        self.plant_servo = DynamixelServo(ServoConfig(model=self.servo_model), lower, upper,
+        # friction, backlash, supply sag and winding temperature as the configuration's servo
+        # (and the plant factors) has them; gains and cap from the registers
+        servo_cfg = cfg.servos.get(JOINT)
+        if servo_cfg is None or servo_cfg.model != self.servo_model:
+            servo_cfg = ServoConfig(model=self.servo_model)
+        self.plant_servo = DynamixelServo(plant_servo_config(servo_cfg, plant), lower, upper,
                                           quantised=True, dt_s=self.dt_s)  # fmt: skip
+        # the bus's timing (config.bus): a status packet leaves after the Return Delay Time and
+        # its bytes at the baud rate, and the adapter's latency timer holds it before the host
+        bus = cfg.bus
+        self.bus_byte_s = 10.0 / bus.baud_rate if bus.timed else 0.0
+        self.bus_return_delay_s = bus.return_delay_us * 1e-6 if bus.timed else 0.0
+        self.bus_hold_s = (self.bus_return_delay_s + bus.latency_timer_ms * 1e-3
+                           if bus.timed else 0.0)  # fmt: skip
         self.stall_torque_nm = DYNAMIXEL[self.servo_model].at_supply(cfg.servos[JOINT].supply_v)[0]
         gravity_scale = cfg.physics.gravity_m_per_s2 / 9.81 * plant.mass_scale
         gravity = sinusoidal_gravity(model, f"{JOINT}_spring")
@@ -282,7 +294,7 @@ class Emulator:
             if self.time_s - self.last_instruction_s > limit * WATCHDOG_UNIT_S:
                 self.watchdog_tripped = True  # the servo stops where it is, torque on
                 self.servo.set("bus_watchdog", 0xFF)
-                here = round(self.zero_tick + self.sea.motor_rad * TICKS_PER_REV / (2 * math.pi))
+                here = round(self.zero_tick + self.sea.horn_rad * TICKS_PER_REV / (2 * math.pi))
                 self.servo.set("goal_position", here)
                 self._sync_servo()
 
@@ -293,7 +305,7 @@ class Emulator:
 
     def _refresh_registers(self) -> None:
         s, sea = self.servo, self.sea
-        s.set("present_position", self.zero_tick + self._reading(sea.motor_rad, TICKS_PER_REV))
+        s.set("present_position", self.zero_tick + self._reading(sea.horn_rad, TICKS_PER_REV))
         rpm = sea.motor_rad_s * 60 / (2 * math.pi)
         if self.protocol == 1:
             speed = min(1023, int(round(abs(rpm) / SPEED_UNIT_1_RPM)))
@@ -303,6 +315,12 @@ class Emulator:
         else:
             s.set("present_velocity", int(round(rpm / SPEED_UNIT_2_RPM)))
         s.set("moving", 1 if abs(rpm) > 1.0 else 0)
+        servo = self.plant_servo
+        if servo.thermal_k_per_w > 0 and "temperature_c" not in self.faults:
+            s.set("present_temperature", int(round(servo.temperature_c)))
+            if servo.shutdown and s.get("torque_enable") == 1:  # the overheating alarm
+                s.set("torque_enable", 0)
+                self._sync_servo()
         if self.encoder is not None:
             counts = self._reading(sea.deflection_rad, self.encoder_counts_per_rev)
             self.encoder.set("present_position", counts)
@@ -454,6 +472,13 @@ class Emulator:
             with self._lock:
                 self.advance(self.now_s())
                 reply = b"".join(self.handle(ins) for ins in self.parser.feed(data))
+            if reply and (self.bus_byte_s or self.bus_hold_s):
+                # the instruction's bytes, the reply's, a return delay per status packet and
+                # the adapter's latency timer once the bus goes quiet
+                header = b"\xff\xff\xfd" if self.protocol == 2 else b"\xff\xff"
+                statuses = max(1, reply.count(header))
+                time.sleep((len(data) + len(reply)) * self.bus_byte_s + self.bus_hold_s
+                           + (statuses - 1) * self.bus_return_delay_s)  # fmt: skip
             if reply:
                 with contextlib.suppress(OSError):
                     os.write(self.master_fd, reply)

@@ -92,7 +92,8 @@ def _run(scenario, config, options, robot, progress) -> dict:
     duration = config.scenario.duration_s
     reference = _reference(scenario, config, servo_belief.no_load_speed_rad_s)
     rows: list[list[float]] = []
-    timing = {"periods": 0, "overruns": 0, "max_period_s": 0.0, "read_s": [], "missed_reads": 0}
+    timing = {"periods": 0, "overruns": 0, "max_period_s": 0.0, "read_s": [], "missed_reads": 0,
+              "period_s": []}  # fmt: skip
     found, written, error, state = {}, {}, None, "opening"
     guard = None
     try:
@@ -132,6 +133,7 @@ def _run(scenario, config, options, robot, progress) -> dict:
             last = now
             if k:
                 timing["max_period_s"] = max(timing["max_period_s"], period)
+                timing["period_s"].append(period)
                 timing["overruns"] += period > OVERRUN_FACTOR * dt
             t = k * dt
             before = time.perf_counter()
@@ -257,6 +259,10 @@ def _write(scenario, config, options, result, stage: Path, title: str) -> dict:
         "max_period_s": timing["max_period_s"],
         "group_read_mean_ms": float(1e3 * reads.mean()),
         "group_read_max_ms": float(1e3 * reads.max()),
+        "group_read_median_ms": float(1e3 * np.median(reads)),
+        "period_median_ms": float(1e3 * np.median(timing["period_s"]))
+        if timing["period_s"]
+        else None,
     }
     metrics["torque_off_at_end"] = result["torque_off"]
     error = result["error"]

@@ -176,6 +176,7 @@ def fit_servo(
         rng,
         replicates,
     )
+    k = _friction_free(k, use, error, found)
     p = Estimate(
         p_gain_of(k.value, model, supply_v),
         p_gain_of(k.low, model, supply_v),
@@ -185,6 +186,30 @@ def fit_servo(
         len(use),
     )
     return ServoFit(k, p, torque, error)
+
+
+def _friction_free(k: Estimate, use: list[Hold], error: np.ndarray, found: list[Hold]) -> Estimate:
+    r"""The holding stiffness without the gear train's friction: a servo whose load grew stops
+    short of its static error by the friction, one whose load shrank overshoots it, so holds
+    reached both ways are fitted with an offset per direction, :math:`e = \tau / k + c\,s`
+    (``s`` the sign of the last load change), and ``k``'s interval moves with its value."""
+    index = {id(h): n for n, h in enumerate(found)}
+    torque = np.array([h.torque_nm for h in use])
+    side = []
+    for h in use:
+        n = index[id(h)]
+        before = found[n - 1].torque_nm if n > 0 else 0.0
+        side.append(float(np.sign(h.torque_nm - before)))
+    side = np.array(side)
+    if min(np.sum(side > 0), np.sum(side < 0)) < 3:
+        return k  # one direction only: nothing to tell friction from compliance
+    design = np.column_stack([torque, side, np.ones_like(torque)])
+    slope = float(np.linalg.lstsq(design, error, rcond=None)[0][0])
+    if slope == 0.0:
+        return k
+    scale = (1.0 / abs(slope)) / k.value
+    method = k.method + "; an offset per loading direction (friction) fitted out"
+    return Estimate(k.value * scale, k.low * scale, k.high * scale, k.unit, method, k.n)
 
 
 def fit_cap(found: list[Hold]) -> tuple[Estimate, list[str]]:

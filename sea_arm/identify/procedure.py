@@ -29,9 +29,18 @@ from .fits import (
     fit_servo,
     fit_stiffness,
 )
+from .gear import (
+    GearFit,
+    crossings,
+    fit_backlash,
+    fit_friction,
+    fit_latency,
+    goal_steps,
+    ramps,
+)
 from .recording import Recording
 from .ringdown import DampingFit, fit_damping
-from .windows import Hold, Release, holds, releases
+from .windows import Hold, Release, holds, releases, torque_tolerance
 
 REPLICATES = 200  # bootstrap replicates of the damping fit (the line fits take 10x as many)
 REPLAY_STEP_S = 5e-4  # integration step of the replay [s]: stable on the spring's hard stop
@@ -48,6 +57,7 @@ class Identification:
     damping: DampingFit | None = None
     missing: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
+    gear: GearFit | None = None  # latency, friction, backlash
     replay: dict | None = None  # time, simulated servo and spring angles [s, rad]
     replay_rms_deg: dict | None = None
 
@@ -115,8 +125,10 @@ def identify(rec: Recording, seed: int = 0, replicates: int = REPLICATES) -> Ide
         except MissingDataError as why:
             out.missing.append(str(why))
     if out.stiffness and out.servo and out.cap and out.damping:
+        out.gear = fit_gear(out, rng, line_replicates)
+        out.missing += out.gear.missing
         out.replay = replay(out)
-        t = out.replay["time_s"]
+        t = out.replay["time_s"] + (out.gear.latency.value if out.gear.latency else 0.0)
         servo_err = np.interp(rec.time_s, t, out.replay["servo_rad"]) - rec.servo_rad
         spring_err = np.interp(rec.time_s, t, out.replay["spring_rad"]) - rec.spring_rad
         out.replay_rms_deg = {
@@ -126,18 +138,79 @@ def identify(rec: Recording, seed: int = 0, replicates: int = REPLICATES) -> Ide
     return out
 
 
-def identified_servo(ident: Identification) -> DynamixelServo:
-    """The servo as fitted: its registers' nearest values, then its continuous P and cap."""
+def fit_gear(ident: Identification, rng: np.random.Generator, replicates: int) -> GearFit:
+    """Latency, friction and backlash (:mod:`.gear`), each fit using the others' last values:
+    latency from the slow pushes (no friction, no backlash yet), friction with that latency,
+    backlash with both; then all three again."""
+    rec, gear = ident.recording, GearFit()
+    tol = torque_tolerance(rec.applied_torque_nm)
+    facts = rec.facts
+    stall, speed = DYNAMIXEL[facts.servo_model].at_supply(facts.supply_v)
+    ks = ident.stiffness.ks.value
+    found_ramps, steps = ramps(rec, tol), goal_steps(rec, tol)
+    crossing_windows = crossings(rec, tol)
+    latency, backlash = 0.0, 0.0
+    for _ in range(2):  # each fit with the others' last values: twice is enough
+        gear.missing = []
+        try:
+            gear.latency = fit_latency(
+                rec,
+                steps,
+                lambda a, b, side, bl=backlash: replay(
+                    ident, a, b, bl, latency=0.0, rotor_side=side
+                ),
+            )
+            latency = gear.latency.value
+        except MissingDataError as why:
+            gear.missing.append(str(why))
+        try:
+            gear.coulomb, gear.viscous, gear.ramps = fit_friction(
+                rec, found_ramps, ident.servo.holding_stiffness.value, stall / speed, ks,
+                ident.stiffness.offset_rad, latency, rng, replicates,
+            )  # fmt: skip
+            ident.gear = gear  # the next replays carry the friction
+        except MissingDataError as why:
+            gear.missing.append(str(why))
+        try:
+            gear.backlash = fit_backlash(
+                rec, crossing_windows,
+                lambda a, b, bl, lt=latency: replay(ident, a, b, bl, latency=lt), latency,
+            )  # fmt: skip
+            backlash = gear.backlash.value
+        except MissingDataError as why:
+            gear.missing.append(str(why))
+    return gear
+
+
+def motor_cap_nm(ident: Identification) -> float:
+    """The motor's torque cap: the load test's yield less the gear train's Coulomb friction,
+    which a load back-driving the servo overcomes too."""
+    gear = ident.gear
+    coulomb = gear.coulomb.value if gear is not None and gear.coulomb is not None else 0.0
+    return ident.cap.value - max(coulomb, 0.0)
+
+
+def identified_servo(ident: Identification, backlash_rad: float | None = None) -> DynamixelServo:
+    """The servo as fitted: its registers' nearest values, then its continuous P and cap, and
+    the gear train's friction and backlash where they were fitted (else none)."""
     facts = ident.recording.facts
+    gear = ident.gear
+    coulomb = max(gear.coulomb.value, 0.0) if gear and gear.coulomb else 0.0
+    viscous = max(gear.viscous.value, 0.0) if gear and gear.viscous else 0.0
+    if backlash_rad is None:
+        backlash_rad = gear.backlash.value if gear and gear.backlash else 0.0
     cfg = ServoConfig(
         model=facts.servo_model,
         supply_v=facts.supply_v,
         torque_limit=ident.torque_limit_register(),
         p_gain=ident.p_gain_register(),
+        coulomb_friction_nm=coulomb,
+        viscous_friction_nm_s_per_rad=viscous,
+        backlash_deg=math.degrees(backlash_rad),
     )
     servo = DynamixelServo(cfg, -math.inf, math.inf, quantised=True, dt_s=REPLAY_STEP_S)
     servo.kp = ident.servo.p_gain.value / 8.0  # protocol 1.0: Kp = P/8
-    servo.max_torque_nm = ident.cap.value
+    servo.max_torque_nm = motor_cap_nm(ident)
     return servo
 
 
@@ -153,29 +226,41 @@ def identified_spring(ident: Identification) -> SpringModel:
     )
 
 
-def replay(ident: Identification) -> dict:
+def replay(ident: Identification, start: int = 0, stop: int | None = None,
+           backlash_rad: float | None = None, latency: float | None = None,
+           rotor_side: float | None = None) -> dict:  # fmt: skip
     """The identified actuator driven by the recording's goals and hung torques (both held
-    between samples), from rest at the first sample; returns time, servo angle and spring
-    encoder reading (deflection plus the fitted zero) [s, rad]."""
+    between samples), from rest at sample ``start`` (the readings there, ``latency`` [s] later:
+    they are that old; the rotor ``rotor_side`` x half the backlash behind the horn, if given)
+    to ``stop``; returns time, servo reading and spring encoder reading
+    (deflection plus the fitted zero) [s, rad], as the hardware has them (not delayed)."""
     rec = ident.recording
     facts = rec.facts
-    servo = identified_servo(ident)
+    servo = identified_servo(ident, backlash_rad)
     offset = ident.stiffness.offset_rad
+    if latency is None:
+        gear = ident.gear
+        latency = gear.latency.value if gear and gear.latency else 0.0
+    stop = len(rec.time_s) if stop is None else stop
+    first = min(int(np.searchsorted(rec.time_s, rec.time_s[start] + latency)), stop - 1)
     sea = LumpedSea(
         servo,
         identified_spring(ident),
         DYNAMIXEL[facts.servo_model].armature_kg_m2,
         ident.damping.output_inertia_kg_m2,
     )
-    sea.reset(rec.servo_rad[0], rec.servo_rad[0] + rec.spring_rad[0] - offset)
+    sea.reset(rec.servo_rad[first], rec.servo_rad[first] + rec.spring_rad[first] - offset)
+    if sea.half_backlash_rad and rotor_side is not None:  # where the rotor sits in the band
+        sea.motor_rad = rec.servo_rad[first] - rotor_side * sea.half_backlash_rad
+    servo.reset(float(rec.goal_rad[start]))
     t_out, servo_out, spring_out = [], [], []
-    t = float(rec.time_s[0])
+    t = float(rec.time_s[start])
     torque = rec.applied_torque_nm
-    for k in range(len(rec.time_s)):
+    for k in range(start, stop):
         end = float(rec.time_s[k + 1]) if k + 1 < len(rec.time_s) else t + REPLAY_STEP_S
         servo.set_goal(float(rec.goal_rad[k]))
         t_out.append(t)
-        servo_out.append(sea.motor_rad)
+        servo_out.append(sea.horn_rad)
         spring_out.append(sea.deflection_rad + offset)
         external = float(torque[k])
         while t < end - 1e-12:

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .procedure import Identification
+from .procedure import Identification, motor_cap_nm
 
 DEG = 180.0 / math.pi
 
@@ -88,10 +88,21 @@ def to_json(ident: Identification) -> dict:
         out["registers"]["p_gain"] = ident.p_gain_register()
     if ident.cap is not None:
         found["torque_cap_nm"] = _estimate(ident.cap)
-        out["registers"]["torque_limit"] = ident.torque_limit_register()
-        out["registers"]["torque_limit_cap_nm"] = (
-            ident.torque_limit_register() / 1023.0 * ident.stall_torque_nm
-        )
+        reg = (motor_register(ident) if ident.gear is not None and ident.gear.coulomb is not None
+               else ident.torque_limit_register())  # fmt: skip
+        out["registers"]["torque_limit"] = reg
+        out["registers"]["torque_limit_cap_nm"] = reg / 1023.0 * ident.stall_torque_nm
+    gear = ident.gear
+    if gear is not None:
+        if gear.latency is not None:
+            found["latency_ms"] = _estimate(gear.latency, 1e3, "ms")
+        if gear.coulomb is not None:
+            found["coulomb_friction_nm"] = _estimate(gear.coulomb)
+            found["viscous_friction_nm_s_per_rad"] = _estimate(gear.viscous)
+            found["friction_ramps"] = [{"speed_rad_s": w, "friction_nm": f} for w, f in gear.ramps]
+            found["motor_cap_nm"] = motor_cap_nm(ident)
+        if gear.backlash is not None:
+            found["backlash_deg"] = _estimate(gear.backlash, DEG, "deg")
     if facts.believed_ks_nm_per_rad is not None:
         out["believed"]["ks_nm_per_deg"] = facts.believed_ks_nm_per_rad / DEG
     if facts.believed_damping_nm_s_per_rad is not None:
@@ -156,6 +167,32 @@ def to_toml(ident: Identification) -> str:
             "N m)"
         )
         servo.append(f"torque_limit = {reg}")
+    gear, plant = ident.gear, []
+    if gear is not None and gear.coulomb is not None:
+        tc, b = gear.coulomb, gear.viscous
+        lines.append(
+            f"#   Coulomb   {tc.value:.4f} N m  [{tc.low:.4f}, {tc.high:.4f}]  "
+            f"({tc.n} ramps; the cap above less it: {motor_cap_nm(ident):.4f} N m)"
+        )
+        lines.append(f"#   viscous   {b.value:.5f} N m s/rad  [{b.low:.5f}, {b.high:.5f}]")
+        servo.append(f"coulomb_friction_nm = {_sig(max(tc.value, 0.0))}")
+        servo.append(f"viscous_friction_nm_s_per_rad = {_sig(max(b.value, 0.0))}")
+        reg = ident.torque_limit_register()
+        servo[servo.index(f"torque_limit = {reg}")] = f"torque_limit = {motor_register(ident)}"
+    if gear is not None and gear.backlash is not None:
+        bl = gear.backlash
+        lines.append(
+            f"#   backlash  {bl.value * DEG:.3f} deg  [{bl.low * DEG:.3f}, "
+            f"{bl.high * DEG:.3f}]  ({bl.n} crossings)"
+        )
+        servo.append(f"backlash_deg = {_sig(bl.value * DEG)}")
+    if gear is not None and gear.latency is not None:
+        lt = gear.latency
+        lines.append(
+            f"#   latency   {lt.value * 1e3:.2f} ms  [{lt.low * 1e3:.2f}, "
+            f"{lt.high * 1e3:.2f}]  ({lt.n} goal steps)"
+        )
+        plant.append(f"latency_ms = {_sig(lt.value * 1e3, 3)}")
     for why in ident.missing:
         lines.append(f"# not identified: {why}")
     for text in ident.warnings:
@@ -171,7 +208,15 @@ def to_toml(ident: Identification) -> str:
             f"supply_v = {facts.supply_v}",
             *servo,
         ]
+    if plant:
+        lines += ["", "[plant]", *plant]
     return "\n".join(lines) + "\n"
+
+
+def motor_register(ident: Identification) -> int:
+    """The Torque Limit register nearest the motor's cap (the yield less Coulomb friction)."""
+    value = round(motor_cap_nm(ident) / ident.stall_torque_nm * 1023)
+    return int(min(max(value, 1), 1023))
 
 
 def figure(ident: Identification):

@@ -5,6 +5,7 @@ on the client's time step and gravity."""
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Callable
 from typing import TYPE_CHECKING, cast
 
@@ -24,6 +25,23 @@ if TYPE_CHECKING:
 
 SPRING_LIMIT_OPEN_RAD = math.pi / 2  # the springs' PyBullet limits, far past any hard stop
 LOCK_FORCE_NM = 1.0e3  # maximum torque of the constraint that locks a spring in rigid mode [N m]
+
+
+def _no_torque(position: float, velocity: float) -> float:
+    return 0.0
+
+
+def _dead_band(torque: Callable[[float, float], float], half: float):
+    """A spring's torque through a gear train's dead band of half-width ``half`` [rad]."""
+
+    def through(deflection: float, rate: float) -> float:
+        if deflection > half:
+            return torque(deflection - half, rate)
+        if deflection < -half:
+            return torque(deflection + half, rate)
+        return 0.0
+
+    return through
 
 
 class PyBulletSetup:
@@ -63,6 +81,7 @@ class PyBulletSetup:
         self._forces = [0.0] * len(torque_joints)
         slot = {name: k for k, name in enumerate(torque_joints)}
         self._servo_slots = [(slot[model.servo_joints[n]], self.servos[n]) for n in self.driven]
+        self._friction_slots = [(k, servo) for k, servo in self._servo_slots if servo.friction]
         self._spring_slots = [
             (slot[s.spring], self.plant_springs[s.name]) for s in model.seas if s.spring in slot
         ]
@@ -98,6 +117,61 @@ class PyBulletSetup:
         self.gravity_feedforward = GravityFeedforward(
             model, self.servo_names, stiffness, inverses, self._unmanaged_v
         )
+
+    def _build_backlash(self) -> None:
+        r"""The gear trains with backlash (driven SEAs whose servo has some): their spring acts
+        through the dead band, their servo's loop reads the horn. The horn is massless: inside
+        the band it goes with the spring's end, so the spring's torque is that of its
+        deflection past half the band, :math:`\tau_s(\mathrm{dz}(\delta, b/2))`, and the horn
+        sits at :math:`\theta_m + \mathrm{clip}(\delta, \pm b/2)` (rotor angle
+        :math:`\theta_m`, joint deflection :math:`\delta`). A locked spring (rigid mode) or a
+        rigid joint has none modelled."""
+        model = self.model
+        slot = {name: k for k, name in enumerate(self.torque_joints)}
+        self._backlash: list[tuple[int, int, int, DynamixelServo, float]] = []
+        self._backlash_halves: dict[str, float] = {}
+        self._backlash_v: list[tuple[int, int, float]] = []
+        for sea in model.seas:
+            servo = self.servos.get(sea.name)
+            if (servo is None or servo.backlash_rad <= 0.0 or sea.name not in self.driven
+                    or sea.spring not in slot):  # fmt: skip
+                continue
+            half = 0.5 * servo.backlash_rad
+            k_motor, k_spring = slot[sea.motor], slot[sea.spring]
+            self._torque_fns[k_spring] = _dead_band(self.plant_springs[sea.name].torque, half)
+            self._torque_fns[k_motor] = _no_torque  # computed with the horn's angle, after
+            index = self._spring_ks.index(k_spring)
+            self._backlash.append((k_motor, k_spring, index, servo, half))
+            self._backlash_halves[sea.name] = half
+            self._backlash_v.append((model.v_index[sea.motor], model.v_index[sea.spring], half))
+
+    def _backlash_torques(self, states, forces: list[float], deflections: list[float]) -> None:
+        """The servo torques of the gear trains with backlash, from the horn's angle (what the
+        encoder reads) and the rotor's speed; the springs' deflections past the dead band."""
+        for k_motor, k_spring, index, servo, half in self._backlash:
+            motor, rate = states[k_motor][0], states[k_motor][1]
+            d = states[k_spring][0]
+            horn = motor + (half if d > half else (-half if d < -half else d))
+            forces[k_motor] = servo.torque(horn, rate)
+            deflections[index] = d - half if d > half else (d + half if d < -half else 0.0)
+
+    def _build_latency(self) -> None:
+        """Readings ``bus`` + ``plant.latency_ms`` old and goals ``bus`` late, in physics steps
+        (catalogue/bus_timing.py); none on an ideal bus."""
+        config = self.config
+        age_s, write_s = config.plant.latency_ms * 1e-3, 0.0
+        if config.bus.timed:
+            timing = config.bus.timing(
+                {n: config.servos[n] for n in self.servo_names}, len(self.springs)
+            )
+            age_s += timing.age_s
+            write_s = timing.write_s
+        self._read_delay_steps = round(age_s / self.dt_physics)
+        self._write_delay_steps = round(write_s / self.dt_physics)
+        self._history: deque | None = (
+            deque(maxlen=self._read_delay_steps) if self._read_delay_steps else None
+        )
+        self._pending_goals: list[tuple[int, DynamixelServo, float]] = []
 
     def _configure_pybullet(self) -> None:
         cid, body = self.client_id, self.body_id

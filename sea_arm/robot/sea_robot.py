@@ -25,7 +25,7 @@ import pybullet as pb
 
 from ..actuator.armature import RotorArmature
 from ..actuator.sensors import SERVO_RESOLUTION_RAD, AngleSensor
-from ..actuator.servo import DynamixelServo
+from ..actuator.servo import DynamixelServo, plant_servo_config
 from ..actuator.spring import SpringModel, TabulatedSpringModel
 from ..config.schema import Config
 from ..control.hybrid import HybridCommand, HybridInputs, HybridParams, HybridState, hybrid_step
@@ -145,8 +145,13 @@ class SeaRobot(PyBulletSetup, SensorSuite):
         for name in self.servo_names:
             joint = model.servo_joints[name]
             lower, upper = model.position_limits[joint]
+            # the servo as the hardware has it (friction, backlash, sag: plant only)
             self.servos[name] = DynamixelServo(
-                config.servos[name], lower, upper, quantised, self.dt_physics
+                plant_servo_config(config.servos[name], config.plant),
+                lower,
+                upper,
+                quantised,
+                self.dt_physics,
             )
             # the plant's torque cap (the servo model is the hardware; the controller reads only
             # its gains and speeds)
@@ -182,6 +187,8 @@ class SeaRobot(PyBulletSetup, SensorSuite):
         )
 
         self._build_slots()
+        self._build_backlash()
+        self._build_latency()
         self._build_readers()
         self._held_slots = [self.servo_names.index(n) for n in self.held_joints]
         self._driven_slots = [(k, n) for k, n in enumerate(self.servo_names) if n in self.driven]
@@ -317,6 +324,14 @@ class SeaRobot(PyBulletSetup, SensorSuite):
         ff, positions = self.feedforward(arm_angles)
         gravity = self.model.gravity(self.model.q_from_dict(positions))
         self._refuse_past_stop(arm_angles, positions, gravity)
+        # a gear train with backlash: the horn where the spring's load pushes it, the rotor half
+        # the dead band behind (the servo holds the horn, which its encoder reads)
+        behind = {}
+        for name, half in self._backlash_halves.items():
+            spring = self.model.seas_by_name[name].spring
+            side = 1.0 if positions[spring] > 0 else (-1.0 if positions[spring] < 0 else 0.0)
+            positions[spring] += side * half
+            behind[name] = side * half
         cid, body = self.client_id, self.body_id
         for name, value in positions.items():
             pb.resetJointState(
@@ -330,6 +345,7 @@ class SeaRobot(PyBulletSetup, SensorSuite):
             servo.last_error = 0.0
             # the motor sits where the P loop balances its load
             motor = goal - servo.static_error_rad(gravity[self.model.v_index[joint]])
+            motor -= behind.get(name, 0.0)
             pb.resetJointState(
                 body, self.joint_map.joint_index[joint], motor, 0.0, physicsClientId=cid
             )
@@ -353,6 +369,9 @@ class SeaRobot(PyBulletSetup, SensorSuite):
         self.hold_angles = dict(arm_angles)
         self.last_commands = {}
         self.step_count = 0
+        if self._history is not None:
+            self._history.clear()
+        self._pending_goals = []
         self.is_reset = True
         self.estimator.reset()
         self.measure()
@@ -424,7 +443,11 @@ class SeaRobot(PyBulletSetup, SensorSuite):
             command, self.controller_states[name] = hybrid_step(
                 self.controller_params[name], self.controller_states[name], inputs, dt
             )
-            servo.set_goal(command.goal_rad)
+            if self._write_delay_steps:  # the goal reaches the servo when the bus delivers it
+                due = self.step_count + self._write_delay_steps
+                self._pending_goals.append((due, servo, command.goal_rad))
+            else:
+                servo.set_goal(command.goal_rad)
             self.last_commands[name] = command
 
     def apply_actuators(self) -> None:
@@ -438,9 +461,26 @@ class SeaRobot(PyBulletSetup, SensorSuite):
         self._forces = forces = [
             torque(st[0], st[1]) for torque, st in zip(self._torque_fns, states, strict=False)
         ]
+        deflections = [states[k][0] for k in self._spring_ks]
+        if self._backlash:
+            self._backlash_torques(states, forces, deflections)
+        if self._history is not None:  # the readings' past, for a bus that delivers them late
+            self._history.append(
+                states
+                if self._states_shared
+                else pb.getJointStates(
+                    self.body_id, self._all_indices, physicsClientId=self.client_id
+                )
+            )
         peaks = self.peaks  # every step's torques and deflections: the safety peaks
-        peaks.forces.extend(forces)
-        peaks.deflections.extend([states[k][0] for k in self._spring_ks])
+        if self._friction_slots:  # a servo's load is its motor's torque against the cap
+            loads = list(forces)
+            for k, servo in self._friction_slots:
+                loads[k] = servo.motor_nm
+            peaks.forces.extend(loads)
+        else:
+            peaks.forces.extend(forces)
+        peaks.deflections.extend(deflections)
         if len(peaks.forces) >= peaks.fold_at:
             peaks.fold()
         pb.setJointMotorControlArray(
@@ -484,6 +524,12 @@ class SeaRobot(PyBulletSetup, SensorSuite):
             if references and not self._servo_set.issuperset(references):
                 self._check_angles("references", references, limits=False)
             self.control(references or {}, velocities)
+        if self._pending_goals:
+            now = self.step_count
+            for due, servo, goal in self._pending_goals:
+                if due <= now:
+                    servo.set_goal(goal)
+            self._pending_goals = [g for g in self._pending_goals if g[0] > now]
         self.apply_actuators()
         self.step_count += 1
         return tick

@@ -46,6 +46,8 @@ class SensorSuite:
     _rigid_v: list[tuple[str, int]]
     _last_values: list[float]
     last_readings: dict[str, JointReading]
+    _history: Any
+    _backlash_v: list[tuple[int, int, float]]
     last_tau_interaction: dict[str, float]
 
     def _build_readers(self) -> None:
@@ -123,6 +125,16 @@ class SensorSuite:
         """Read the sensors and estimate the interaction torques (a controller-period operation)."""
         states = pb.getJointStates(self.body_id, self._all_indices, physicsClientId=self.client_id)
         self._fresh_states = states if self._states_shared else None
+        history = self._history
+        if history:  # the bus delivers readings _read_delay_steps old
+            states = history[0]  # the oldest: _read_delay_steps ago once the bus is running
+        if self._backlash_v:  # the servo's encoder reads the horn, the spring's its deflection
+            states = [tuple(st) for st in states]
+            for v_motor, v_spring, half in self._backlash_v:
+                d = states[v_spring][0]
+                clip = half if d > half else (-half if d < -half else d)
+                states[v_motor] = (states[v_motor][0] + clip, states[v_motor][1])
+                states[v_spring] = (d - clip, states[v_spring][1])
         # dof_names is Pinocchio's order, so the readings are the configuration vector itself
         values = self._read_all(states)
         self._last_values = values

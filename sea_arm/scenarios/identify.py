@@ -19,7 +19,14 @@ a pass-through: no outer PID, no feedforward, goal = reference) while, in order:
    ``pluck_hold_s`` and released at once (the string cut), ``ring_s`` of free ring-down each:
    the spring's damping;
 5. **goal steps** of ``goal_step_deg`` out and back, nobody touching: the servo's own response,
-   for checking the identified model.
+   for checking the identified model, and the bus's latency (how late the readings follow);
+6. **friction ramps**: the goal ramped ``ramp_deg`` out and back at each of
+   ``ramp_speeds_deg_s``, nobody touching: at a steady speed the servo's position error holds
+   its gear train's friction plus its motor's back-EMF (Coulomb from the two directions'
+   difference, viscous from the speeds);
+7. **reversals**: a push of ``reversal_torque_nm`` turned slowly from one side to the other
+   (``reversals`` zero crossings at ``reversal_frequency_hz``) while the servo holds: each
+   crossing takes the horn across the gear train's backlash, which the servo's encoder sees.
 
 The log holds what a real bench gives: the goal written, the servo's and the spring encoder's
 readings (``*.servo_reading_rad``, ``*.spring_reading_rad``, with the configured quantisation and
@@ -45,6 +52,7 @@ RECOVER_S = 1.5  # after a yield, the masses off: the servo returns to its goal 
 RELOAD_S = 1.0  # loading back to a level in one smooth ramp [s]
 CHECK_S = 0.01  # the experimenter watches the output this often [s]
 SETTLE_START_S = 0.5  # at rest before anything is hung [s]
+RAMP_DWELL_S = 0.4  # at each end of a friction ramp [s]
 
 
 @dataclass(frozen=True)
@@ -65,6 +73,12 @@ class IdentifyParams:
     pluck_hold_s: float = 0.5  # [s]
     ring_s: float = 0.8  # free ring-down after each release [s]
     goal_step_deg: float = 20.0  # the servo's own step response, out and back
+    goal_steps: int = 3  # out-and-back pairs (the latency's fit reads each step's onset)
+    ramp_speeds_deg_s: tuple[float, ...] = (5.0, 10.0, 20.0, 40.0, 80.0)  # () for none
+    ramp_deg: float = 40.0  # each ramp's travel, out and back
+    reversal_torque_nm: float = 0.15  # the slow push's amplitude (2.3 deg on the paper spring)
+    reversal_frequency_hz: float = 0.5
+    reversals: int = 8  # zero crossings of the slow push (0: none)
 
     def __post_init__(self):
         for name in (
@@ -97,6 +111,16 @@ class IdentifyParams:
             f"lighter than mass_g ({self.mass_g} g)",
         )
         _check(self.max_masses >= 1, "max_masses", self.max_masses, "an integer >= 1")
+        for speed in self.ramp_speeds_deg_s:
+            _check(0 < speed <= 200, "ramp_speeds_deg_s", list(self.ramp_speeds_deg_s),
+                   "speeds in (0, 200] deg/s, below the servo's no-load speed")  # fmt: skip
+        _check(0 < self.ramp_deg <= 90, "ramp_deg", self.ramp_deg, "in (0, 90] deg")
+        _check(self.reversal_torque_nm > 0, "reversal_torque_nm", self.reversal_torque_nm,
+               "must be > 0")  # fmt: skip
+        _check(0 < self.reversal_frequency_hz <= 5, "reversal_frequency_hz",
+               self.reversal_frequency_hz, "in (0, 5] Hz")  # fmt: skip
+        _check(self.reversals >= 0, "reversals", self.reversals, "an integer >= 0")
+        _check(self.goal_steps >= 1, "goal_steps", self.goal_steps, "an integer >= 1")
         _check(self.plucks >= 1, "plucks", self.plucks, "an integer >= 1")
         _check(
             abs(self.goal_step_deg) < 100,
@@ -119,13 +143,20 @@ class HungLoad(AxisTorque):
         self.sim = sim  # its clock: a row logs the torque applied from its instant on
         self._from_nm, self._to_nm = 0.0, 0.0
         self._start_s, self._ramp_s = 0.0, 0.0
+        self._profile = None
 
     def set_target(self, time_s: float, torque_nm: float, ramp_s: float) -> None:
         """From ``time_s`` [s], move to ``torque_nm`` [N m] over ``ramp_s`` [s] (0: at once)."""
         self._from_nm = self.torque_at(time_s)
         self._to_nm, self._start_s, self._ramp_s = torque_nm, time_s, ramp_s
 
+    def set_profile(self, profile) -> None:
+        """A torque profile [s -> N m] replacing the levels (None: back to them)."""
+        self._profile = profile
+
     def torque_at(self, time_s: float) -> float:
+        if self._profile is not None:
+            return self._profile(time_s)
         if self._ramp_s <= 0.0 or time_s >= self._start_s + self._ramp_s:
             return self._to_nm
         share = max(0.0, (time_s - self._start_s) / self._ramp_s)
@@ -171,6 +202,20 @@ class _Bench:
     def run(self, duration_s: float) -> None:
         goal = self.goal_rad
         self.sim.run(duration_s, lambda t: ({JOINT: goal}, {}), self.recorder)
+        if self.progress is not None:
+            self.progress(min(1.0, self.sim.time_s / self.total_s))
+
+    def ramp(self, start_rad: float, end_rad: float, speed_rad_s: float) -> None:
+        """The goal from ``start_rad`` to ``end_rad`` at ``speed_rad_s``, then held there."""
+        t0 = self.sim.time_s
+        duration = abs(end_rad - start_rad) / speed_rad_s
+        rate = math.copysign(speed_rad_s, end_rad - start_rad)
+
+        def reference(t: float):
+            return {JOINT: start_rad + rate * min(max(t - t0, 0.0), duration)}, {}
+
+        self.sim.run(duration + RAMP_DWELL_S, reference, self.recorder)
+        self.goal_rad = end_rad
         if self.progress is not None:
             self.progress(min(1.0, self.sim.time_s / self.total_s))
 
@@ -221,7 +266,9 @@ def run_identify(config: Config, progress=None) -> ScenarioResult:
         + (per_mass / per_fine + 1) * p.fine_step_s
         + n_range * p.step_s
         + p.plucks * (p.mass_rise_s * 3 + p.pluck_hold_s + p.ring_s)
-        + 2.0
+        + 2.0 * p.goal_steps
+        + sum(2 * (p.ramp_deg / v + RAMP_DWELL_S) for v in p.ramp_speeds_deg_s)
+        + (p.reversals / (2 * p.reversal_frequency_hz) + 1.0 if p.reversals else 0.0)
     )
     with Simulation(config) as sim:
         sim.reset({JOINT: reference})
@@ -251,17 +298,38 @@ def run_identify(config: Config, progress=None) -> ScenarioResult:
             load.set_target(sim.time_s, 0.0, 0.0)
             bench.run(p.ring_s)
         # 5. goal steps
-        for goal in (reference + math.radians(p.goal_step_deg), reference):
+        for goal in (reference + math.radians(p.goal_step_deg), reference) * p.goal_steps:
             bench.goal_rad = goal
             bench.run(1.0)
+        # 6. friction ramps, out and back at each speed
+        far = reference + math.radians(p.ramp_deg)
+        for speed in p.ramp_speeds_deg_s:
+            bench.ramp(reference, far, math.radians(speed))
+            bench.ramp(far, reference, math.radians(speed))
+        # 7. reversals: a slow push turned from one side to the other, the servo holding
+        if p.reversals:
+            bench.goal_rad = reference
+            t0, w = sim.time_s, 2 * math.pi * p.reversal_frequency_hz
+            load.set_target(t0, 0.0, 0.0)
+            load.set_profile(lambda t: p.reversal_torque_nm * math.sin(w * (t - t0)))
+            bench.run(p.reversals / (2 * p.reversal_frequency_hz) + 0.25 / p.reversal_frequency_hz)
+            load.set_profile(None)
+            load.set_target(sim.time_s, 0.0, 0.0)
+            bench.run(0.5)
         plant_spring = sim.robot.plant_springs[JOINT]
-        plant_cap = sim.robot.servos[JOINT].max_torque_nm
+        plant_servo = sim.robot.servos[JOINT]
+        plant_cap = plant_servo.max_torque_nm
+        plant_latency_ms = sim.robot._read_delay_steps * sim.robot.dt_physics * 1e3
     log = recorder.arrays()
     truth = {  # the simulated hardware, for checking identify (a real bench has no such table)
         "ks_nm_per_deg": plant_spring.stiffness_nm_per_rad * math.pi / 180.0,
         "damping_nm_s_per_rad": plant_spring.damping_nm_s_per_rad,
         "torque_cap_nm": plant_cap,
         "p_gain": config.servos[JOINT].p_gain,
+        "coulomb_friction_nm": plant_servo.coulomb_nm,
+        "viscous_friction_nm_s_per_rad": plant_servo.viscous_nm_s,
+        "backlash_deg": math.degrees(plant_servo.backlash_rad),
+        "latency_ms": plant_latency_ms,
     }
     metrics = {
         "joint": JOINT,
