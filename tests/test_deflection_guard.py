@@ -47,7 +47,10 @@ def test_the_hard_corner_stays_inside_the_design_deflection(index):
 
 def test_without_the_look_ahead_the_known_hard_people_pass_10_deg():
     """The guard judging the measured deflection only (controller.guard_prediction_s=0) lets the
-    two known people past the design deflection: the look-ahead is what holds them."""
+    two known people past the design deflection on the ideal servo: the look-ahead is what
+    holds them. (The published gear-train friction brakes the yield a little and keeps them
+    at 9.99 deg without it: too close to call a margin.)"""
     for sample in _people(KNOWN_HARD):
-        peak, _ = _peak_elbow([*HARD, "controller.guard_prediction_s=0"], sample)
+        sets = [*HARD, "controller.guard_prediction_s=0", "plant.published_friction=false"]
+        peak, _ = _peak_elbow(sets, sample)
         assert peak > 10.0, (sample.index, peak)

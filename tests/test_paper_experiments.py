@@ -30,8 +30,16 @@ def test_load_test_finds_the_papers_tmax_and_kd(tmp_path):
 
 
 def test_load_test_follows_the_torque_limit(tmp_path):
+    # the load held is the cap plus the gear train's friction the creeping yield engages (at
+    # most its Coulomb friction, the MX-28's published value), to one mass
+    from sea_arm.catalogue.dynamixel import DYNAMIXEL
+
     low = run(tmp_path, "bench-load-test", "servos.rig.torque_limit=200")
-    assert low["tmax_nm"] == pytest.approx(2.5 * 200 / 1023, abs=MASS_TORQUE_NM)
+    cap, coulomb = 2.5 * 200 / 1023, DYNAMIXEL["MX-28"].coulomb_friction_nm
+    assert cap - MASS_TORQUE_NM <= low["tmax_nm"] <= cap + coulomb + MASS_TORQUE_NM
+    ideal = run(tmp_path, "bench-load-test", "servos.rig.torque_limit=200",
+                "plant.published_friction=false")  # fmt: skip
+    assert ideal["tmax_nm"] == pytest.approx(cap, abs=MASS_TORQUE_NM)
 
 
 def test_stiffness_fit(tmp_path):

@@ -6,6 +6,7 @@ import math
 
 import pytest
 
+from sea_arm.catalogue.dynamixel import DYNAMIXEL
 from sea_arm.cli import main
 from sea_arm.model import ROBOTS, RobotModel
 from sea_arm.runner import build_config, run_scenario
@@ -53,8 +54,11 @@ def test_stiffness_fit_matches_the_joints_spring(runs, joint):
 def test_load_test_finds_the_joints_servo_limit(runs, joint):
     config, metrics = runs[(joint, "bench-load-test")]
     assert metrics["yielded"]
-    assert metrics["tmax_nm"] <= config.servos[joint].max_torque_nm
-    assert metrics["tmax_nm"] > config.servos[joint].max_torque_nm - metrics["torque_per_mass_nm"]
+    # the cap, plus the gear train's friction its creeping yield engages (at most Coulomb's)
+    servo = config.servos[joint]
+    coulomb = DYNAMIXEL[servo.model].coulomb_friction_nm
+    assert metrics["tmax_nm"] <= servo.max_torque_nm + coulomb
+    assert metrics["tmax_nm"] > servo.max_torque_nm - metrics["torque_per_mass_nm"]
 
 
 @pytest.mark.parametrize("joint", SEAS)

@@ -369,7 +369,7 @@ class PlantConfig:
     payload_kg: float = 0.0  # a point mass in the hand (arm: palm; bench: arm tip)
     # the servos as they really are (campaign factors; the defaults leave them ideal):
     # true: a servo with no friction of its own gets its model's published friction (catalogue)
-    published_friction: bool = False
+    published_friction: bool = True
     friction_scale: float = 1.0  # x every servo's friction (0: frictionless)
     backlash_deg: float = 0.0  # + every servo's backlash_deg
     latency_ms: float = 0.0  # + every reading's age when the controller gets it (the bus's own)

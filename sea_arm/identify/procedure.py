@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..actuator.lumped import LumpedSea
-from ..actuator.servo import DynamixelServo
+from ..actuator.servo import FRICTION_SMOOTHING_RAD_S, DynamixelServo
 from ..actuator.spring import SpringModel
 from ..catalogue.dynamixel import DYNAMIXEL, REGISTER_FULL_SCALE
 from ..config.schema import ServoConfig
@@ -182,12 +182,45 @@ def fit_gear(ident: Identification, rng: np.random.Generator, replicates: int) -
     return gear
 
 
-def motor_cap_nm(ident: Identification) -> float:
-    """The motor's torque cap: the load test's yield less the gear train's Coulomb friction,
-    which a load back-driving the servo overcomes too."""
+def yield_friction_nm(ident: Identification) -> tuple[float, float]:
+    """The gear train's friction a yield in the load test overcomes besides the motor's cap
+    [N m], and the most it can be: the identified law at the smallest yield's creep speed
+    (a simulated recording's friction is smoothed over the speed its integrator step sets, a
+    real one's is Coulomb's as soon as it moves), and the Coulomb interval's top."""
     gear = ident.gear
-    coulomb = gear.coulomb.value if gear is not None and gear.coulomb is not None else 0.0
-    return ident.cap.value - max(coulomb, 0.0)
+    if gear is None or gear.coulomb is None:
+        return 0.0, 0.0
+    coulomb, viscous = max(gear.coulomb.value, 0.0), max(gear.viscous.value, 0.0)
+    rec = ident.recording
+    top = ident.cap.high - 1e-12
+    above = [h for h in ident.holds if h.verdict == "yielded" and abs(h.torque_nm) >= top]
+    creep = 0.0
+    if above:
+        h = min(above, key=lambda h: abs(h.torque_nm))
+        creep = abs(h.drift_rad) / max(float(rec.time_s[h.stop - 1] - rec.time_s[h.watch]), 1e-9)
+    sheet = DYNAMIXEL[rec.facts.servo_model]
+    step = rec.integrator_step_s or 0.0
+    smoothing = max(FRICTION_SMOOTHING_RAD_S, coulomb * step / max(sheet.armature_kg_m2, 1e-9))
+    engaged = coulomb * math.tanh(creep / smoothing) + viscous * creep
+    return engaged, max(gear.coulomb.high, engaged)
+
+
+def motor_cap(ident: Identification) -> Estimate:
+    """The motor's torque cap: the load test's bracket less the friction its yield overcame
+    (:func:`yield_friction_nm`); the interval from the bracket less the most that friction can
+    be to the bracket's top (none of it)."""
+    engaged, most = yield_friction_nm(ident)
+    cap = ident.cap
+    if not engaged and not most:
+        return cap
+    # the interval spans what friction the yield may have overcome: none to Coulomb's most
+    return Estimate(cap.value - engaged, cap.low - most, cap.high, cap.unit,
+                    cap.method + "; less the gear train's friction at the yield's creep speed",
+                    cap.n)  # fmt: skip
+
+
+def motor_cap_nm(ident: Identification) -> float:
+    return motor_cap(ident).value
 
 
 def identified_servo(ident: Identification, backlash_rad: float | None = None) -> DynamixelServo:

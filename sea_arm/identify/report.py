@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .procedure import Identification, motor_cap_nm
+from .procedure import Identification, motor_cap, motor_cap_nm
 
 DEG = 180.0 / math.pi
 
@@ -87,9 +87,9 @@ def to_json(ident: Identification) -> dict:
         found["p_gain"] = _estimate(ident.servo.p_gain)
         out["registers"]["p_gain"] = ident.p_gain_register()
     if ident.cap is not None:
-        found["torque_cap_nm"] = _estimate(ident.cap)
-        reg = (motor_register(ident) if ident.gear is not None and ident.gear.coulomb is not None
-               else ident.torque_limit_register())  # fmt: skip
+        found["torque_cap_nm"] = _estimate(motor_cap(ident))
+        found["load_test_yield_nm"] = _estimate(ident.cap)
+        reg = motor_register(ident)
         out["registers"]["torque_limit"] = reg
         out["registers"]["torque_limit_cap_nm"] = reg / 1023.0 * ident.stall_torque_nm
     gear = ident.gear
@@ -100,7 +100,7 @@ def to_json(ident: Identification) -> dict:
             found["coulomb_friction_nm"] = _estimate(gear.coulomb)
             found["viscous_friction_nm_s_per_rad"] = _estimate(gear.viscous)
             found["friction_ramps"] = [{"speed_rad_s": w, "friction_nm": f} for w, f in gear.ramps]
-            found["motor_cap_nm"] = motor_cap_nm(ident)
+
         if gear.backlash is not None:
             found["backlash_deg"] = _estimate(gear.backlash, DEG, "deg")
     if facts.believed_ks_nm_per_rad is not None:
@@ -159,26 +159,23 @@ def to_toml(ident: Identification) -> str:
         )
         servo.append(f"p_gain = {ident.p_gain_register()}")
     if ident.cap is not None:
-        cap = ident.cap
-        reg = ident.torque_limit_register()
+        cap = motor_cap(ident)
+        reg = motor_register(ident)
         lines.append(
             f"#   cap       {cap.value:.4f} N m  [{cap.low:.4f}, {cap.high:.4f}]  "
             f"(Torque Limit register {reg}: {reg / 1023 * ident.stall_torque_nm:.4f} "
-            "N m)"
+            f"N m; the load test yielded at {ident.cap.low:.4f}-{ident.cap.high:.4f})"
         )
         servo.append(f"torque_limit = {reg}")
     gear, plant = ident.gear, []
     if gear is not None and gear.coulomb is not None:
         tc, b = gear.coulomb, gear.viscous
         lines.append(
-            f"#   Coulomb   {tc.value:.4f} N m  [{tc.low:.4f}, {tc.high:.4f}]  "
-            f"({tc.n} ramps; the cap above less it: {motor_cap_nm(ident):.4f} N m)"
+            f"#   Coulomb   {tc.value:.4f} N m  [{tc.low:.4f}, {tc.high:.4f}]  ({tc.n} ramps)"
         )
         lines.append(f"#   viscous   {b.value:.5f} N m s/rad  [{b.low:.5f}, {b.high:.5f}]")
         servo.append(f"coulomb_friction_nm = {_sig(max(tc.value, 0.0))}")
         servo.append(f"viscous_friction_nm_s_per_rad = {_sig(max(b.value, 0.0))}")
-        reg = ident.torque_limit_register()
-        servo[servo.index(f"torque_limit = {reg}")] = f"torque_limit = {motor_register(ident)}"
     if gear is not None and gear.backlash is not None:
         bl = gear.backlash
         lines.append(

@@ -101,11 +101,14 @@ def modal_fit(series: np.ndarray, dt_s: float, order: int) -> tuple[float, float
 
 
 def _ideal_config(robot: str, rate_hz: float):
-    """Defaults with ideal sensors (no quantisation: the servo's P loop is linear) at
-    ``rate_hz``."""
+    """Defaults with ideal sensors (no quantisation: the servo's P loop is linear) and ideal
+    servos (no gear-train friction: MuJoCo holds the servo as its linear P loop; the friction
+    law has closed-form checks of its own, tests/test_servo_friction.py) at ``rate_hz``."""
     return merge(
-        default_config(robot), {"sensors": {"ideal": True}, "physics": {"rate_hz": rate_hz}}
-    )
+        default_config(robot),
+        {"sensors": {"ideal": True}, "physics": {"rate_hz": rate_hz},
+         "plant": {"published_friction": False}},
+    )  # fmt: skip
 
 
 def _random_pose(model, rng: np.random.Generator) -> dict[str, float]:
