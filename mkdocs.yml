@@ -18,6 +18,7 @@ nav:
   - Designing the spring: spring.md
   - Designing a whole arm: design-arm.md
   - Identification and the servos: identification.md
+  - The servos beyond the ideal: servo.md
   - Safety: safety.md
   - Safety campaigns: campaigns.md
   - Looking at a run: viewing.md

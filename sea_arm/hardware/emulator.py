@@ -25,7 +25,11 @@ torque
   time; protocol 1.0 MX firmware has none (a servo whose controller dies keeps its last goal).
 
 Instructions: ping, read, write, sync write, bulk read (1.0 and 2.0), sync read (2.0). Status
-packets follow at once (Return Delay Time is not emulated). Faults for tests:
+packets follow at once on an ideal bus; with ``bus.timed`` each reply waits for its bytes and
+the instruction's at the baud rate, a Return Delay Time per status packet and the adapter's
+latency timer (:mod:`sea_arm.catalogue.bus_timing`). The servo model carries the configuration's
+friction, backlash (its Present Position reads the horn), supply sag and winding temperature
+(Present Temperature, and the overheating shutdown clears Torque Enable). Faults for tests:
 ``faults={"temperature_c": (90.0, 2.0)}`` sets the servo's temperature at 2 s of the scenario.
 ``status_path``: a JSON file, rewritten every 20 ms, with each device's Torque Enable, LED, goal
 and position and the instruction counts (what the tests look at while a backend owns the bus).

@@ -44,6 +44,7 @@ STEP_MIN_RAD = math.radians(2.0)  # a goal step, not a ramp's sample
 STEP_WINDOW_S = (0.05, 0.5)  # before and after a goal step [s]
 LATENCY_MAX_S = 0.06
 LATENCY_GRID_S = 2.5e-4
+ROTOR_SIDES = tuple(np.linspace(-1.0, 1.0, 9))  # where in its backlash a step's rotor starts
 CROSSING_WINDOW_S = (0.25, 0.45)  # before and after a push's zero crossing [s]
 BACKLASH_MAX_RAD = math.radians(5.0)
 T95 = {1: 12.71, 2: 4.30, 3: 3.18, 4: 2.78, 5: 2.57, 6: 2.45, 7: 2.36, 8: 2.31, 9: 2.26}
@@ -172,8 +173,8 @@ def fit_latency(rec: Recording, windows, replay_window) -> Estimate:
     """The readings' age: each goal step's onset (up to half the step: the saturated start from
     rest, whose timing hangs on the cap and the rotor's inertia) replayed and matched to the
     servo readings. Where the rotor sat in its backlash no reading shows (the unloaded horn
-    stays where the arm's momentum left it), so each step is replayed with the rotor at either
-    end of the dead band and in its middle, and the best of the three kept."""
+    stays where the arm's momentum left it), so each step is replayed with the rotor at nine
+    places across the dead band, and the best kept."""
     if not windows:
         raise MissingDataError(
             "latency: needs goal steps with nobody touching (bench-identify's goal steps)"
@@ -185,7 +186,7 @@ def fit_latency(rec: Recording, windows, replay_window) -> Estimate:
         end = k + int(half[0]) if len(half) else b
         t, measured = rec.time_s[a:end], rec.servo_rad[a:end]
         fits = []
-        for side in (-1.0, 0.0, 1.0):
+        for side in ROTOR_SIDES:
             sim = replay_window(a, b, side)
             fits.append(_best_shift(t, measured, sim["time_s"], sim["servo_rad"]))
         found.append(min(fits, key=lambda f: f[1])[0])
