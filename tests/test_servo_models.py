@@ -152,3 +152,34 @@ def test_readings_reach_the_controller_latency_late():
     expected = np.interp(t_read[50:] - 0.020, t_true, q_true)
     assert np.max(np.abs(q_read[50:] - expected)) < math.radians(0.3)
     assert np.max(np.abs(q_read[50:] - q_true[50:])) > math.radians(2.0)  # not the present
+
+
+def test_campaigns_vary_the_servo_models_and_bin_their_effects():
+    from sea_arm.campaign.samples import draw_samples, sample_config
+    from sea_arm.campaign.summary import by_variation
+
+    with pytest.raises(ConfigError, match="each variation once"):
+        draw_samples(2, 0, ["latency_ms", "latency_ms"])
+    samples = draw_samples(30, 0, ["friction_scale", "latency_ms", "backlash_deg",
+                                   "supply_drop_v"])  # fmt: skip
+    base = build_config("handshake")
+    config = sample_config(base, samples[0])
+    v = samples[0].variation
+    assert config.plant.friction_scale == v["friction_scale"] and config.plant.published_friction
+    assert config.plant.latency_ms == v["latency_ms"] and config.plant.backlash_deg == v[
+        "backlash_deg"] and config.plant.supply_drop_v == v["supply_drop_v"]  # fmt: skip
+
+    # rows whose deflection grows with the latency: the thirds show it
+    def row(s):
+        latency = s.variation["latency_ms"]
+        metrics = {"servo_overload": {"elbow": False}, "peak_contact_force_n": 2.0,
+                   "peak_spring_deflection_deg": {"elbow": 5.0 + latency / 5}}  # fmt: skip
+        return {"params": s.params(), "ok": latency < 13.0, "metrics": metrics}
+
+    rows = [row(s) for s in samples]
+    bins = by_variation(rows)["latency_ms"]
+    edges = [edge for b in bins for edge in b["range"]]
+    assert edges == pytest.approx([0, 20 / 3, 20 / 3, 40 / 3, 40 / 3, 20])
+    assert sum(b["rows"] for b in bins) == 30
+    assert bins[0]["safe"] == bins[0]["rows"] and bins[2]["safe"] == 0
+    assert bins[0]["peak_spring_deflection_deg"] < bins[2]["median_spring_deflection_deg"]

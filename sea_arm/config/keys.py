@@ -503,6 +503,9 @@ KEYS: dict[str, Key] = {
     "scenario.ramp_deg": Key(
         "deg", "each friction ramp's travel", "the bench's travel", 0, 90, low_open=True
     ),  # fmt: skip
+    "scenario.ramp_load_nm": Key(
+        "N m", "the load hung for the second set of ramps (0: none)", "inside the cap", 0, 0.6
+    ),  # fmt: skip
     "scenario.reversal_torque_nm": Key(
         "N m",
         "amplitude of the slow push of the backlash fit",

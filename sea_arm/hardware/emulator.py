@@ -434,6 +434,7 @@ class Emulator:
         """Start the physics and bus threads; returns the port to open."""
         self._running = True
         self._t0 = time.monotonic()
+
         self._threads = [threading.Thread(target=self._bus_loop, daemon=True)]
         if not self.lockstep:
             self._threads.append(threading.Thread(target=self._physics_loop, daemon=True))

@@ -14,7 +14,10 @@ r"""The gear train and the bus from a bench recording: latency, friction and bac
   gives one :math:`(\omega, F)`; Coulomb and viscous friction are the least-squares line
   :math:`F = T_c\,\mathrm{sign}\,\omega + b\,\omega` (scipy.optimize.least_squares), with
   95 % intervals from resampling the ramps. The viscous term is what is left beyond the
-  datasheet's back-EMF slope, so it is only as good as that slope.
+  datasheet's back-EMF slope, so it is only as good as that slope and :math:`k_h`: on an MX-28
+  it is 7 % of :math:`c`, and 1 % on :math:`k_h` is 15 % on it. Ramps repeated under a hung
+  load give :math:`k_h` at speed, where no stiction biases it (the error shifts by the load over
+  :math:`k_h`): the three are then fitted together.
 - **backlash**: at each slow zero crossing of a push with the goal held, the horn crosses the
   gear train's dead band and the servo's encoder (on the horn) moves by about its width, then
   the position loop takes it back. Each crossing is replayed with the identified actuator
@@ -40,10 +43,13 @@ RAMP_MIN_SPEED_RAD_S = math.radians(1.0)  # slower is a hold, not a ramp
 RAMP_SETTLE_S = 0.25  # after a ramp starts: the loop (3 time constants) and the arm settle [s]
 RAMP_MIN_S = 0.2  # a ramp read over at least this long [s]
 RAMP_STRAIGHT_RAD = 3 * 2 * math.pi / 4096  # a quantised goal within 3 ticks of its line
+LOADED_RAMPS_NM = 0.05  # ramps this far apart in load fit the holding stiffness too [N m]
 STEP_MIN_RAD = math.radians(2.0)  # a goal step, not a ramp's sample
 STEP_WINDOW_S = (0.05, 0.5)  # before and after a goal step [s]
 LATENCY_MAX_S = 0.06
 LATENCY_GRID_S = 2.5e-4
+ONSET_SHARE = 0.2  # a goal step's onset: up to this share of the step (slow: friction's speed
+# terms, which the latency trades off against, matter little there)
 ROTOR_SIDES = tuple(np.linspace(-1.0, 1.0, 9))  # where in its backlash a step's rotor starts
 CROSSING_WINDOW_S = (0.25, 0.45)  # before and after a push's zero crossing [s]
 BACKLASH_MAX_RAD = math.radians(5.0)
@@ -70,20 +76,22 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
 
 
 def ramps(rec: Recording, torque_tol_nm: float) -> list[tuple[int, int, float]]:
-    """The steady parts ``[a, b)`` of the goal's constant-speed ramps with nobody touching, and
-    each ramp's speed [rad/s]."""
+    """The steady parts ``[a, b)`` of the goal's constant-speed ramps under a constant load (none
+    or a hung mass), and each ramp's speed [rad/s]."""
     t, goal = rec.time_s, rec.goal_rad
     n = max(2, int(round(0.02 * rec.rate_hz)))
     speed = np.zeros_like(goal)
     speed[n:-n] = (goal[2 * n :] - goal[: -2 * n]) / (t[2 * n :] - t[: -2 * n])
-    free = np.abs(rec.applied_torque_nm) <= torque_tol_nm
+    torque = rec.applied_torque_nm
     out = []
     for sign in (1.0, -1.0):
-        for a, b in _runs((sign * speed > RAMP_MIN_SPEED_RAD_S) & free):
+        for a, b in _runs(sign * speed > RAMP_MIN_SPEED_RAD_S):
             a = int(np.searchsorted(t, t[a] + RAMP_SETTLE_S))
             b -= n
             if b <= a or t[b - 1] - t[a] < RAMP_MIN_S:
                 continue
+            if np.ptp(torque[a:b]) > torque_tol_nm:
+                continue  # the load changed on the way
             line = np.polyfit(t[a:b], goal[a:b], 1)
             if np.max(np.abs(goal[a:b] - np.polyval(line, t[a:b]))) > RAMP_STRAIGHT_RAD:
                 continue  # not one steady speed
@@ -94,8 +102,12 @@ def ramps(rec: Recording, torque_tol_nm: float) -> list[tuple[int, int, float]]:
 
 def fit_friction(rec: Recording, runs, holding_stiffness: float, back_emf_nm_s: float,
                  ks_nm_per_rad: float, offset_rad: float, latency_s: float,
-                 rng: np.random.Generator, replicates: int):  # fmt: skip
-    """Coulomb and viscous friction from the ramps (see the module's text)."""
+                 rng: np.random.Generator, replicates: int,
+                 latency_sd_s: float = 0.0):  # fmt: skip
+    """Coulomb and viscous friction from the ramps (see the module's text), and the holding
+    stiffness at speed where ramps were run under two loads (else ``holding_stiffness``, from
+    the holds): e = (T_c sign w + (b + c) w - Ks d) / k_h, linear in T_c/k_h, (b + c)/k_h and
+    1/k_h."""
     from scipy.optimize import least_squares
 
     if len(runs) < 3 or len({math.copysign(1, s) for _, _, s in runs}) < 2:
@@ -104,34 +116,49 @@ def fit_friction(rec: Recording, runs, holding_stiffness: float, back_emf_nm_s: 
             "(bench-identify's ramp_speeds_deg_s)"
         )
     t = rec.time_s
-    points = []
-    for a, b, speed in runs:
-        goal_then = np.interp(t[a:b] - latency_s, t, rec.goal_rad)
-        error = float(np.mean(goal_then - rec.servo_rad[a:b]))
-        spring = float(np.mean(rec.spring_rad[a:b])) - offset_rad
-        points.append((speed, holding_stiffness * error - back_emf_nm_s * speed
-                       + ks_nm_per_rad * spring))  # fmt: skip
-    w = np.array([p[0] for p in points])
-    f = np.array([p[1] for p in points])
 
-    def solve(ws, fs):
-        fit = least_squares(lambda x: x[0] * np.sign(ws) + x[1] * ws - fs, x0=[0.01, 0.001])
-        return fit.x
+    def errors(latency: float) -> np.ndarray:
+        """Each ramp's mean error: the goal a latency earlier minus the reading [rad]."""
+        return np.array([float(np.mean(np.interp(t[a:b] - latency, t, rec.goal_rad)
+                                       - rec.servo_rad[a:b])) for a, b, _ in runs])  # fmt: skip
 
-    coulomb, viscous = solve(w, f)
+    w = np.array([speed for _, _, speed in runs])
+    e = errors(latency_s)
+    load = np.array([ks_nm_per_rad * (float(np.mean(rec.spring_rad[a:b])) - offset_rad)
+                     for a, b, _ in runs])  # fmt: skip
+    loaded = np.ptp(load) > LOADED_RAMPS_NM
+    # (where the horn sits in the backlash, pressed by a load or floating without one, is left
+    # out: correcting the loaded ramps by half the band either way made every fit worse)
+
+    def solve(pick, e=e):
+        ws, es, ls = w[pick], e[pick], load[pick]
+        if loaded and np.ptp(ls) > LOADED_RAMPS_NM:
+            x = least_squares(lambda x: x[0] * np.sign(ws) + x[1] * ws - x[2] * ls - es,
+                              x0=[0.005, 0.1, 0.15]).x  # fmt: skip
+            k = 1.0 / x[2]
+            return x[0] * k, x[1] * k - back_emf_nm_s, k
+        fs = holding_stiffness * es - back_emf_nm_s * ws + ls
+        x = least_squares(lambda x: x[0] * np.sign(ws) + x[1] * ws - fs, x0=[0.01, 0.001]).x
+        return x[0], x[1], holding_stiffness
+
+    coulomb, viscous, k = solve(np.arange(len(w)))
     draws = []
-    for _ in range(replicates):
+    for _ in range(replicates):  # ramps resampled, and the latency drawn from its interval
         pick = rng.integers(0, len(w), len(w))
         if len(set(np.sign(w[pick]))) < 2:
             continue
-        draws.append(solve(w[pick], f[pick]))
-    draws = np.array(draws)
-    low, high = np.percentile(draws, [2.5, 97.5], axis=0)
-    method = "steady ramps: k_h e - back-EMF + Ks d, least squares; ramps resampled"
+        shifted = errors(latency_s + rng.normal(0.0, latency_sd_s)) if latency_sd_s else e
+        draws.append(solve(pick, shifted))
+    low, high = np.percentile(np.array(draws), [2.5, 97.5], axis=0)
+    method = ("steady ramps under two loads: e = (T_c sign w + (b + c) w - Ks d) / k_h, least "
+              "squares" if loaded else "steady ramps: k_h e - back-EMF + Ks d, least squares "
+              "(k_h from the holds)")  # fmt: skip
+    method += "; ramps resampled, the latency drawn from its interval"
+    points = list(zip(w.tolist(), (k * e - back_emf_nm_s * w + load).tolist(), strict=True))
     return (
         Estimate(float(coulomb), float(low[0]), float(high[0]), "N m", method, len(w)),
         Estimate(float(viscous), float(low[1]), float(high[1]), "N m s/rad", method, len(w)),
-        list(zip(w.tolist(), f.tolist(), strict=True)),
+        points,
     )
 
 
@@ -182,7 +209,7 @@ def fit_latency(rec: Recording, windows, replay_window) -> Estimate:
     found = []
     for a, k, b in windows:
         moved = np.abs(rec.servo_rad[k:b] - rec.servo_rad[a])
-        half = np.flatnonzero(moved > 0.5 * abs(rec.goal_rad[k] - rec.goal_rad[a]))
+        half = np.flatnonzero(moved > ONSET_SHARE * abs(rec.goal_rad[k] - rec.goal_rad[a]))
         end = k + int(half[0]) if len(half) else b
         t, measured = rec.time_s[a:end], rec.servo_rad[a:end]
         fits = []

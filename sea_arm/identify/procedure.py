@@ -167,6 +167,7 @@ def fit_gear(ident: Identification, rng: np.random.Generator, replicates: int) -
             gear.coulomb, gear.viscous, gear.ramps = fit_friction(
                 rec, found_ramps, ident.servo.holding_stiffness.value, stall / speed, ks,
                 ident.stiffness.offset_rad, latency, rng, replicates,
+                (gear.latency.high - gear.latency.low) / 3.92 if gear.latency else 0.0,
             )  # fmt: skip
             ident.gear = gear  # the next replays carry the friction
         except MissingDataError as why:

@@ -23,7 +23,8 @@ a pass-through: no outer PID, no feedforward, goal = reference) while, in order:
 6. **friction ramps**: the goal ramped ``ramp_deg`` out and back at each of
    ``ramp_speeds_deg_s``, nobody touching: at a steady speed the servo's position error holds
    its gear train's friction plus its motor's back-EMF (Coulomb from the two directions'
-   difference, viscous from the speeds);
+   difference, viscous from the speeds), then again with ``ramp_load_nm`` hung: the error's
+   shift by the load gives the holding stiffness at speed, which the viscous term needs;
 7. **reversals**: a push of ``reversal_torque_nm`` turned slowly from one side to the other
    (``reversals`` zero crossings at ``reversal_frequency_hz``) while the servo holds: each
    crossing takes the horn across the gear train's backlash, which the servo's encoder sees.
@@ -76,6 +77,9 @@ class IdentifyParams:
     goal_steps: int = 3  # out-and-back pairs (the latency's fit reads each step's onset)
     ramp_speeds_deg_s: tuple[float, ...] = (5.0, 10.0, 20.0, 40.0, 80.0)  # () for none
     ramp_deg: float = 40.0  # each ramp's travel, out and back
+    # the ramps again with this hung: the servo's error shifts by load / holding stiffness, at
+    # speed (no stiction), which the friction's viscous term needs to 0.5 % (0: no loaded ramps)
+    ramp_load_nm: float = 0.3
     reversal_torque_nm: float = 0.15  # the slow push's amplitude (2.3 deg on the paper spring)
     reversal_frequency_hz: float = 0.5
     reversals: int = 8  # zero crossings of the slow push (0: none)
@@ -115,6 +119,8 @@ class IdentifyParams:
             _check(0 < speed <= 200, "ramp_speeds_deg_s", list(self.ramp_speeds_deg_s),
                    "speeds in (0, 200] deg/s, below the servo's no-load speed")  # fmt: skip
         _check(0 < self.ramp_deg <= 90, "ramp_deg", self.ramp_deg, "in (0, 90] deg")
+        _check(0 <= self.ramp_load_nm <= 0.6, "ramp_load_nm", self.ramp_load_nm,
+               "0-0.6 N m (inside the servo's cap and the spring's range; 0: none)")  # fmt: skip
         _check(self.reversal_torque_nm > 0, "reversal_torque_nm", self.reversal_torque_nm,
                "must be > 0")  # fmt: skip
         _check(0 < self.reversal_frequency_hz <= 5, "reversal_frequency_hz",
@@ -268,6 +274,7 @@ def run_identify(config: Config, progress=None) -> ScenarioResult:
         + p.plucks * (p.mass_rise_s * 3 + p.pluck_hold_s + p.ring_s)
         + 2.0 * p.goal_steps
         + sum(2 * (p.ramp_deg / v + RAMP_DWELL_S) for v in p.ramp_speeds_deg_s)
+        * (2 if p.ramp_load_nm else 1)
         + (p.reversals / (2 * p.reversal_frequency_hz) + 1.0 if p.reversals else 0.0)
     )
     with Simulation(config) as sim:
@@ -301,11 +308,18 @@ def run_identify(config: Config, progress=None) -> ScenarioResult:
         for goal in (reference + math.radians(p.goal_step_deg), reference) * p.goal_steps:
             bench.goal_rad = goal
             bench.run(1.0)
-        # 6. friction ramps, out and back at each speed
+        # 6. friction ramps, out and back at each speed, free and then with a mass hung
         far = reference + math.radians(p.ramp_deg)
-        for speed in p.ramp_speeds_deg_s:
-            bench.ramp(reference, far, math.radians(speed))
-            bench.ramp(far, reference, math.radians(speed))
+        for hung in (0.0, p.ramp_load_nm) if p.ramp_load_nm else (0.0,):
+            if hung:
+                load.set_target(sim.time_s, hung, p.mass_rise_s)
+                bench.run(p.mass_rise_s + p.settle_s)
+            for speed in p.ramp_speeds_deg_s:
+                bench.ramp(reference, far, math.radians(speed))
+                bench.ramp(far, reference, math.radians(speed))
+        if p.ramp_load_nm:
+            load.set_target(sim.time_s, 0.0, p.mass_rise_s)
+            bench.run(p.mass_rise_s + p.settle_s)
         # 7. reversals: a slow push turned from one side to the other, the servo holding
         if p.reversals:
             bench.goal_rad = reference
