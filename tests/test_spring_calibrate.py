@@ -49,7 +49,10 @@ def test_identify_calibrate_redesign_lands_on_the_target(tmp_path, capsys):
     # the bench with the printed spring: the belief is the design, the plant 1.6x stiffer
     config = build_config("bench-identify", sets=[
         f"springs.bench.design={first / 'spring.toml'}", f"plant.ks_scale={HIDDEN_FACTOR}",
-        "sensors.noise_std_deg=0.05"], seed=5)  # fmt: skip
+        "sensors.noise_std_deg=0.05",
+        # Ks is what calibrates: no friction ramps, reversals, nor more than one goal step
+        "scenario.ramp_speeds_deg_s=[]", "scenario.reversals=0", "scenario.goal_steps=1"],
+        seed=5)  # fmt: skip
     run = tmp_path / "bench"
     run_scenario("bench-identify", config, run, replay=False, report=False)
     identified = tmp_path / "identified"

@@ -147,7 +147,8 @@ def fit_friction(rec: Recording, runs, holding_stiffness: float, back_emf_nm_s: 
         pick = rng.integers(0, len(w), len(w))
         if len(set(np.sign(w[pick]))) < 2:
             continue
-        shifted = errors(latency_s + rng.normal(0.0, latency_sd_s)) if latency_sd_s else e
+        # a ramp's goal is a line: a latency d later shifts its error by -w d
+        shifted = e - w * rng.normal(0.0, latency_sd_s) if latency_sd_s else e
         draws.append(solve(pick, shifted))
     low, high = np.percentile(np.array(draws), [2.5, 97.5], axis=0)
     method = ("steady ramps under two loads: e = (T_c sign w + (b + c) w - Ks d) / k_h, least "
