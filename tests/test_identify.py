@@ -99,7 +99,7 @@ def test_identified_toml_is_a_config_file(recordings, tmp_path, capsys):
     import tomllib
 
     plant = tomllib.loads((out / "identified.toml").read_text()).get("plant", {})
-    assert set(plant) <= {"latency_ms"}
+    assert set(plant) <= {"latency_ms", "published_friction"}
 
 
 def test_a_csv_of_the_recording_gives_the_same_fit(recordings, tmp_path):

@@ -176,6 +176,8 @@ def to_toml(ident: Identification) -> str:
         lines.append(f"#   viscous   {b.value:.5f} N m s/rad  [{b.low:.5f}, {b.high:.5f}]")
         servo.append(f"coulomb_friction_nm = {_sig(max(tc.value, 0.0))}")
         servo.append(f"viscous_friction_nm_s_per_rad = {_sig(max(b.value, 0.0))}")
+        # the measured friction, even where it came out nil, never the published one
+        plant.append("published_friction = false")
     if gear is not None and gear.backlash is not None:
         bl = gear.backlash
         lines.append(
