@@ -203,7 +203,11 @@ class DynamixelServo:
         tau = cap if tau > cap else (-cap if tau < -cap else tau)
         if self.friction:
             self.motor_nm = tau  # the motor's, against its cap (the gear train's friction apart)
-            tau -= self.friction_nm(velocity_rad_s, tau)
+            if self.stribeck_nm or self.load_friction:
+                tau -= self.friction_nm(velocity_rad_s, tau)
+            else:  # Coulomb and viscous: friction_nm's law, inline (the per-step cost)
+                tau -= (self.coulomb_nm * math.tanh(velocity_rad_s / self.smoothing_rad_s)
+                        + self.viscous_nm_s * velocity_rad_s)  # fmt: skip
         return tau
 
     def _sag_and_heat(self, tau: float, cap: float, duty: float) -> tuple[float, float]:

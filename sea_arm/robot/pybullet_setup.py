@@ -81,7 +81,7 @@ class PyBulletSetup:
         self._forces = [0.0] * len(torque_joints)
         slot = {name: k for k, name in enumerate(torque_joints)}
         self._servo_slots = [(slot[model.servo_joints[n]], self.servos[n]) for n in self.driven]
-        self._friction_slots = [(k, servo) for k, servo in self._servo_slots if servo.friction]
+        self._friction_slots: list = []  # (slot, servo, its own torque function): after the fns
         self._spring_slots = [
             (slot[s.spring], self.plant_springs[s.name]) for s in model.seas if s.spring in slot
         ]
@@ -91,6 +91,8 @@ class PyBulletSetup:
         self._torque_fns = cast(
             list[Callable[[float, float], float]], torque_fns
         )  # (position, velocity) -> torque, in _torque_indices order
+        self._friction_slots = [(k, servo, torque_fns[k]) for k, servo in self._servo_slots
+                                if servo.friction]  # fmt: skip
         # per-step peak tracking (safety peaks never come from a sampled log)
         self._spring_ks = [k for k, _ in self._spring_slots]
         self.peaks = StepPeaks(
@@ -140,6 +142,8 @@ class PyBulletSetup:
             k_motor, k_spring = slot[sea.motor], slot[sea.spring]
             self._torque_fns[k_spring] = _dead_band(self.plant_springs[sea.name].torque, half)
             self._torque_fns[k_motor] = _no_torque  # computed with the horn's angle, after
+            self._friction_slots = [(k, servo, _no_torque if k == k_motor else fn)
+                                    for k, servo, fn in self._friction_slots]  # fmt: skip
             index = self._spring_ks.index(k_spring)
             self._backlash.append((k_motor, k_spring, index, servo, half))
             self._backlash_halves[sea.name] = half

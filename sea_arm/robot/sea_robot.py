@@ -33,7 +33,7 @@ from ..errors import ConfigError, ModelError, SeaArmError
 from ..model.dynamics import PyBulletJointMap, RobotModel
 from .estimator import InteractionEstimator
 from .feedforward import EQUILIBRIUM_ITERATIONS, FEEDFORWARD_ITERATIONS
-from .pybullet_setup import LOCK_FORCE_NM, PyBulletSetup, _no_torque
+from .pybullet_setup import LOCK_FORCE_NM, PyBulletSetup
 from .sensing import JointReading, SensorSuite
 
 # the deflection guard lets go this fraction of the design deflection below where it engaged
@@ -476,9 +476,9 @@ class SeaRobot(PyBulletSetup, SensorSuite):
         if self._friction_slots:  # a servo's load is its motor's torque against the cap
             loads = list(forces)
             fns = self._torque_fns
-            for k, servo in self._friction_slots:
-                if getattr(fns[k], "__self__", None) is servo or fns[k] is _no_torque:
-                    loads[k] = servo.motor_nm  # (a torque set from outside stays as it is)
+            for k, servo, own in self._friction_slots:
+                if fns[k] is own:  # (a torque set from outside stays as it is)
+                    loads[k] = servo.motor_nm
             peaks.forces.extend(loads)
         else:
             peaks.forces.extend(forces)
