@@ -44,7 +44,10 @@ def recordings(tmp_path_factory):
         sets = [f"plant.ks_scale={p['ks_scale']}", f"plant.damping_scale={p['damping_scale']}",
                 f"plant.servo_torque_scale={p['servo_torque_scale']}",
                 f"sensors.noise_std_deg={p['noise_std_deg']}",
-                "plant.published_friction=false"]  # fmt: skip
+                "plant.published_friction=false",
+                # the gear train's phases are tests/test_identify_gear.py's (slow): one step
+                "scenario.ramp_speeds_deg_s=[]", "scenario.reversals=0",
+                "scenario.goal_steps=1"]  # fmt: skip
         config = build_config("bench-identify", sets=sets, seed=p["seed"])
         folder = tmp_path_factory.mktemp(name) / "run"
         metrics = run_scenario("bench-identify", config, folder, replay=False, report=False)
@@ -56,7 +59,9 @@ def recordings(tmp_path_factory):
 def test_identify_recovers_the_hidden_plant(recordings, name):
     folder, truth = recordings[name]
     ident = identify(read_recording(folder), seed=PLANTS[name]["seed"])
-    assert not ident.missing and not ident.warnings
+    # nothing missing but the gear train's friction and backlash, which were not recorded
+    assert [m.split(":")[0] for m in ident.missing] == ["friction", "backlash"]
+    assert not ident.warnings
     deg = math.pi / 180.0
     ks = ident.stiffness.ks
     cap = motor_cap(ident)  # the load test's yield less the friction it overcame
