@@ -17,6 +17,10 @@ PEOPLE = 200
 SEED = 7
 SERVO_TOL = 0.03  # of the servo's cap (the load fraction the verdict judges)
 DEFLECTION_TOL = 0.03  # relative
+# validated on the ideal servo: with the published gear-train friction (smoothed over a speed
+# that scales with the physics step) one of 200 deflections came out 7 % off, so a fast campaign
+# with friction checks a handful against exact first (campaign/fidelity.py)
+IDEAL = ["plant.published_friction=false"]
 FORCE_TOL, FORCE_FLOOR_N = 0.03, 0.2  # relative, or 0.2 N: 0.5 mm of a 400 N/m grip
 CAP_TOUCH_FLIPS = 2  # runs whose brief cap touch happens at one fidelity only (1 %)
 
@@ -26,7 +30,8 @@ def both(tmp_path_factory):
     rows = {}
     for fidelity in ("exact", "fast"):
         out = tmp_path_factory.mktemp(fidelity)
-        summary = run_campaign("handshake", PEOPLE, SEED, out, workers=2, fidelity=fidelity)
+        summary = run_campaign("handshake", PEOPLE, SEED, out, workers=2, fidelity=fidelity,
+                               sets=IDEAL)  # fmt: skip
         assert summary["rows"] == PEOPLE and summary["errors"] == 0
         rows[fidelity] = read_rows(out / "rows.jsonl")
     return rows["exact"], rows["fast"]
@@ -135,7 +140,7 @@ def test_fast_outside_its_validation_says_so(tmp_path):
     with pytest.warns(FidelityWarning, match=r"changes population, --vary ks_scale"):
         run_campaign("handshake", 1, 0, tmp_path / "a", workers=1, fidelity="fast",
                      sets=["population.tug_magnitude_n=[0, 12]"], vary=["ks_scale"])  # fmt: skip
-    run_campaign("handshake", 1, 0, tmp_path / "b", workers=1, fidelity="fast")
+    run_campaign("handshake", 1, 0, tmp_path / "b", workers=1, fidelity="fast", sets=IDEAL)
 
 
 def test_the_settle_stop_alone_changes_no_peak_but_a_holding_servos_count_flips(both, tmp_path):
@@ -147,7 +152,7 @@ def test_the_settle_stop_alone_changes_no_peak_but_a_holding_servos_count_flips(
 
     _, fast = both
     summary = run_campaign("handshake", PEOPLE, SEED, tmp_path / "whole", workers=2,
-                           sets=["physics.rate_hz=500"])  # fmt: skip
+                           sets=["physics.rate_hz=500", *IDEAL])  # fmt: skip
     assert summary["rows"] == PEOPLE and summary["errors"] == 0
     whole = read_rows(tmp_path / "whole" / "rows.jsonl")
     config = build_config("handshake")

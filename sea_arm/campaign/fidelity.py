@@ -38,12 +38,22 @@ def fidelity_differences(exact: dict, fast: dict, caps: dict[str, float]) -> lis
     return out
 
 
+def _has_friction(config: Config) -> bool:
+    """Whether any servo of ``config``'s plant has gear-train friction."""
+    if config.plant.friction_scale == 0.0:
+        return False
+    own = any(s.coulomb_friction_nm or s.viscous_friction_nm_s_per_rad or s.stribeck_friction_nm
+              or s.load_friction_ratio for s in config.servos.values())  # fmt: skip
+    return own or config.plant.published_friction
+
+
 def check_fidelity(scenario, fidelity, user_sets, samples_drawn, base: Config) -> dict:
-    """On a robot the fast fidelity was not validated on (any but the built-in arm): run a
+    """Outside what the fast fidelity was validated on (the built-in arm on the ideal servo: with
+    the published gear-train friction one of 200 people's deflections came out 7 % off): run a
     seeded handful of the campaign's own samples at both fidelities and keep ``fidelity`` only
     where every pair agrees within the tolerances of tests/test_fidelity.py. Returns the
     outcome for the manifest (``used``: the fidelity the campaign runs at)."""
-    if fidelity == "exact" or base.robot == "arm":
+    if fidelity == "exact" or (base.robot == "arm" and not _has_friction(base)):
         return {"requested": fidelity, "used": fidelity, "checked": False}
     caps = {name: servo.max_torque_nm for name, servo in base.servos.items()}
     handful = samples_drawn[:FIDELITY_CHECK_SAMPLES]
@@ -69,12 +79,15 @@ def _check_validated(scenario: str, fidelity: str, base: Config, vary) -> None:
     from ..errors import FidelityWarning
     from ..runner.run import build_config
 
-    validated = build_config(scenario, sets=list(FIDELITIES[fidelity]))
-    changed = [
-        f.name
-        for f in dataclasses.fields(base)
-        if getattr(base, f.name) != getattr(validated, f.name)
-    ]
+    # the defaults, and the ideal servo it was validated on (with the published friction the
+    # campaign checks a handful against exact first: check_fidelity)
+    validated = [build_config(scenario, sets=[*FIDELITIES[fidelity], *extra])
+                 for extra in ((), ("plant.published_friction=false",))]  # fmt: skip
+    changed = min(
+        ([f.name for f in dataclasses.fields(base) if getattr(base, f.name) != getattr(v, f.name)]
+         for v in validated),
+        key=len,
+    )  # fmt: skip
     changed += [f"--vary {name}" for name in vary]
     if changed:
         warnings.warn(

@@ -27,7 +27,8 @@ SCENARIOS = ("handshake",)  # campaigns draw people for these scenarios
 #   period of the arm's ~2 Hz ringing on its springs, so a later extreme of either sign is
 #   smaller than one already seen, but for a holding servo's encoder flipping a count: a rigid
 #   servo's peak torque can be a count or two of its P loop lower). Validated against exact
-#   over 200 seeded people of the default population, tugs included (tests/test_fidelity.py):
+#   over 200 seeded people of the default population on the ideal servo, tugs included
+#   (tests/test_fidelity.py; with the published friction a fast campaign checks a handful first):
 #   identical verdicts; each servo's peak torque within 3 % of its cap, each spring's peak
 #   deflection within 3 %, the peak contact force within 3 % or 0.2 N. (400 Hz misses these:
 #   deflections 3.4 % off, contact force 8.8 %; 300 Hz more.) Outside the default population
