@@ -20,6 +20,9 @@ machine noise hits them alike; the figures are medians.
   builds included) to the last row; ``campaign_exact_*`` the same at the exact fidelity (1 kHz,
   the reference), ``campaign_scaling_2_workers`` / ``campaign_exact_scaling_2_workers`` =
   2 workers / 1 worker;
+- ``campaign_runs_per_min_1_worker_no_pfl``: the fast 1-worker campaign with its rows' PFL
+  tables off (``campaign --no-pfl``), run next to it; ``campaign_pfl_cost`` = its rate over the
+  one with them, less 1 (the share the tables cost: the target is <= 0.10);
 - ``campaign_runs_per_min_2_workers_dask``: the fast campaign on a local Dask cluster of two
   one-thread worker processes with :data:`sea_arm.campaign.DASK_WORKER_SETTINGS`
   (``dask_vs_local`` = Dask / local pool, measured one after the other; the workers import
@@ -159,6 +162,7 @@ TARGETS = (
     ("campaign_runs_per_min_2_workers", 1000.0, ">="),
     ("campaign_scaling_2_workers", 1.8, ">="),
     ("dask_vs_local", 0.9, ">="),
+    ("campaign_pfl_cost", 0.10, "<="),
 )
 
 
@@ -220,6 +224,16 @@ def _campaign_rates(samples: int, say: Callable[[str], None], rounds: int = 1) -
             one[f"{prefix}_scaling_2_workers"] = round(
                 one[f"{prefix}_runs_per_min_2_workers"] / one[f"{prefix}_runs_per_min_1_worker"], 2
             )
+        # the same fast campaign without the rows' PFL tables, next to the one with them
+        say(f"{tag}a {samples}-person campaign, {CAMPAIGN_FIDELITY}, 1 worker, rows without PFL")
+        one["campaign_runs_per_min_1_worker_no_pfl"] = _campaign_rate(
+            samples, CAMPAIGN_FIDELITY, workers=1, pfl=False
+        )
+        one["campaign_pfl_cost"] = round(
+            one["campaign_runs_per_min_1_worker_no_pfl"] / one["campaign_runs_per_min_1_worker"]
+            - 1.0,
+            3,
+        )
         dask_rate = _dask_rate(samples, lambda text, tag=tag: say(tag + text))
         if dask_rate is not None:
             one["campaign_runs_per_min_2_workers_dask"] = dask_rate

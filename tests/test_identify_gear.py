@@ -27,12 +27,12 @@ def _recording(t, goal, servo, spring, torque) -> Recording:
 def test_steady_ramps_give_the_friction_line_back():
     # a servo lagging its ramps by what holds friction and back-EMF: e = (F(w) + c w) / k_h
     k_h, back_emf, coulomb, viscous, latency = 6.4, 0.43, 0.05, 0.015, 0.006
-    t = np.arange(0.0, 40.0, 0.002)
+    t = np.arange(0.0, 50.0, 0.002)
     goal = np.full_like(t, 1.5)
     pieces, start = [], 0.5
     for speed in (0.1, 0.3, 0.7, 1.2):
         for sign in (1.0, -1.0):
-            length = 0.6 / speed
+            length = 1.2 / speed
             pieces.append((start, start + length, sign * speed))
             start += length + 0.5
     for a, b, w in pieces:
@@ -43,18 +43,20 @@ def test_steady_ramps_give_the_friction_line_back():
     speed = np.gradient(goal, t)
     friction = coulomb * np.sign(speed) * (np.abs(speed) > 1e-6) + viscous * speed
     error = (friction + back_emf * speed) / k_h
-    servo = np.interp(t - latency, t, goal) - np.interp(t - latency, t, error)
+    # the servo follows the written goals as a staircase: on average half a period behind them
+    lag = latency + 0.5 * (t[1] - t[0])
+    servo = np.interp(t - lag, t, goal) - np.interp(t - lag, t, error)
     rec = _recording(t, goal, servo, np.zeros_like(t), np.zeros_like(t))
     found = gear.ramps(rec, 1e-4)
     assert len(found) == 8
     assert sorted(round(abs(w), 3) for _, _, w in found) == [0.1, 0.1, 0.3, 0.3, 0.7, 0.7, 1.2,
                                                               1.2]  # fmt: skip
-    c, v, points = gear.fit_friction(rec, found, k_h, back_emf, 3.78, 0.0, latency,
+    c, v, points = gear.fit_friction(rec, found, k_h, back_emf, latency,
                                      np.random.default_rng(0), 200)  # fmt: skip
     assert c.value == pytest.approx(coulomb, rel=0.01) and c.contains(coulomb)
     assert v.value == pytest.approx(viscous, rel=0.02)
     # without the latency the readings' lag reads as viscous friction: the latency matters
-    _, biased, _ = gear.fit_friction(rec, found, k_h, back_emf, 3.78, 0.0, 0.0,
+    _, biased, _ = gear.fit_friction(rec, found, k_h, back_emf, 0.0,
                                      np.random.default_rng(0), 50)  # fmt: skip
     assert biased.value == pytest.approx(viscous + k_h * latency, rel=0.05)
 
@@ -63,7 +65,7 @@ def test_a_recording_without_ramps_says_what_to_record():
     t = np.arange(0.0, 2.0, 0.002)
     rec = _recording(t, np.zeros_like(t), np.zeros_like(t), np.zeros_like(t), np.zeros_like(t))
     with pytest.raises(gear.MissingDataError, match="ramp_speeds_deg_s"):
-        gear.fit_friction(rec, gear.ramps(rec, 1e-4), 6.4, 0.43, 3.78, 0.0, 0.0,
+        gear.fit_friction(rec, gear.ramps(rec, 1e-4), 6.4, 0.43, 0.0,
                           np.random.default_rng(0), 10)  # fmt: skip
     with pytest.raises(gear.MissingDataError, match="reversals"):
         gear.fit_backlash(rec, gear.crossings(rec, 1e-4), None, 0.0)

@@ -23,6 +23,7 @@ from sea_arm.config import default_config
 from sea_arm.model import ROBOTS, RobotModel
 from sea_arm.safety.pfl import REGIONS, ContactInertia, gesture_speeds, permissible_speed_m_s
 from sea_arm.safety.pfl.body_model import reduced_mass_kg, transferred_energy_j
+from sea_arm.safety.pfl.contact import Surface
 from sea_arm.safety.pfl.effective_mass import LIMITS, reflected_inertias
 from sea_arm.safety.pfl.gesture import contact_summary, moving_links
 from sea_arm.safety.pfl.surface import outer_points
@@ -237,16 +238,20 @@ def test_permissible_speed_and_energy_follow_iso_annex_a():
     assert permissible_speed_m_s(REGIONS["chest"], math.inf) == pytest.approx(
         280.0 / math.sqrt(40.0 * 25e3)
     )
-    # a small contact area: the transient pressure limit (2 x 200 N/cm^2) sets the force
-    assert hand.permissible_transient_force_n(area_m2=0.5e-4) == pytest.approx(200.0)
+    # a sharp surface: the force at which it reaches the pressure limit sets the force
+    assert hand.permissible_transient_force_n(200.0) == 200.0
+    assert hand.permissible_transient_force_n() == 280.0
     assert REGIONS["face"].transient_force_n == 0.0
     assert permissible_speed_m_s(REGIONS["face"], 0.2) == 0.0
     assert transferred_energy_j(280.0, hand) == pytest.approx(280.0**2 / (2 * 75e3))
-    bump = contact_summary(51.0, REGIONS["lower_arm"], transient=True)
+    tube = [Surface("forearm_link", "line", 0.022, 0.2, "cylinder side")]
+    bump = contact_summary(51.0, REGIONS["lower_arm"], True, tube)
     assert bump["energy_j"] == pytest.approx(51.0**2 / 80e3)
     assert bump["energy_limit_j"] == pytest.approx(320.0**2 / 80e3)
+    # the forearm's three areas judged; muscle and nerve (180) have the lowest limit
+    assert len(bump["pressure_by_area"]) == 3
     assert bump["pressure_limit_n_per_cm2"] == 360.0 and bump["pass"]
-    grip = contact_summary(150.0, REGIONS["hand"], transient=False)
+    grip = contact_summary(150.0, REGIONS["hand"], False, tube)
     assert not grip["pass"] and grip["force_limit_n"] == 140.0
 
 
@@ -399,7 +404,9 @@ def test_the_bump_and_the_grip_carry_their_energy_and_pressure():
             force,
         )
         assert contact["energy_j"] == pytest.approx(force**2 / (2 * body.spring_constant_n_per_m))
-        assert contact["pressure_n_per_cm2"] == pytest.approx(force / contact["contact_area_cm2"])
+        # a Hertz peak: 4/pi (a line contact) to 3/2 (a point) of the mean over its area
+        mean = force / contact["contact_area_cm2"]
+        assert 4 / math.pi * mean * (1 - 1e-9) <= contact["pressure_n_per_cm2"] <= 1.5 * mean
         assert contact["pass"]
     impact = contacts["wave-bump"]["impact"]
     assert impact["link"] == "forearm_link" and impact["closing_speed_m_s"] > 0.1

@@ -62,17 +62,18 @@ def _stop_pool(pool) -> None:
             process.join(timeout=1.0)
 
 
-def _pool_sample(marks: str, scenario: str, sets: tuple[str, ...], sample: Sample) -> dict:
+def _pool_sample(marks: str, scenario: str, sets: tuple[str, ...], sample: Sample,
+                 pfl: bool = True) -> dict:  # fmt: skip
     """:func:`run_sample` in a pool worker, leaving a mark while it runs: if the worker dies,
     the marks left say which samples were running."""
     mark = Path(marks) / str(sample.index)
     mark.touch()
-    row = run_sample(scenario, sets, sample)
+    row = run_sample(scenario, sets, sample, pfl)
     mark.unlink()
     return row
 
 
-def _run_local(scenario, sets, todo, workers, fd, progress, already, total):
+def _run_local(scenario, sets, todo, workers, fd, progress, already, total, pfl=True):
     def record(row):
         nonlocal already
         _append(fd, row)
@@ -82,7 +83,7 @@ def _run_local(scenario, sets, todo, workers, fd, progress, already, total):
 
     if workers == 1:
         for sample in todo:
-            record(run_sample(scenario, sets, sample))
+            record(run_sample(scenario, sets, sample, pfl))
         return
     import multiprocessing
     import tempfile
@@ -103,7 +104,8 @@ def _run_local(scenario, sets, todo, workers, fd, progress, already, total):
                 1 if suspects else workers, mp_context=context, initializer=_worker_init
             )
             try:
-                futures = {pool.submit(_pool_sample, marks, scenario, sets, s): s for s in batch}
+                futures = {pool.submit(_pool_sample, marks, scenario, sets, s, pfl): s
+                           for s in batch}  # fmt: skip
                 for future in as_completed(futures):
                     row = future.result()
                     del pending[futures[future].index]
@@ -202,7 +204,7 @@ def _check_workers(client) -> None:
         )
 
 
-def _run_dask(scenario, sets, todo, scheduler, tls, fd, progress, already, total):
+def _run_dask(scenario, sets, todo, scheduler, tls, fd, progress, already, total, pfl=True):
     try:
         from dask.distributed import Client, as_completed
     except ImportError:
@@ -216,7 +218,12 @@ def _run_dask(scenario, sets, todo, scheduler, tls, fd, progress, already, total
         ) from None
     try:
         futures = client.map(
-            run_sample, [scenario] * len(todo), [sets] * len(todo), todo, pure=False
+            run_sample,
+            [scenario] * len(todo),
+            [sets] * len(todo),
+            todo,
+            [pfl] * len(todo),
+            pure=False,
         )
         checked = False
         for future in as_completed(futures):

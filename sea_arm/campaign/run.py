@@ -54,6 +54,7 @@ def run_campaign(
     progress: Callable[[int, int], None] | None = None,
     tls: dict | None = None,
     fidelity: str = "exact",
+    pfl: bool = True,
 ) -> dict:
     """Run (or resume) a campaign; returns its summary (also written to ``DIR/summary.json``).
     ``tls``: ``ca_file``, ``cert``, ``key`` (PEM paths) for a ``tls://`` Dask scheduler;
@@ -107,6 +108,8 @@ def run_campaign(
         "sets": list(user_sets),
         "fidelity": fidelity,
     }
+    if not pfl:  # rows without their PFL table (a campaign's manifest says so)
+        manifest["pfl"] = False
     rows_path = out / "rows.jsonl"
     for path in (rows_path, out / "campaign.json", out / "summary.json", out / "envelope.png"):
         refuse_link(path, "--out")
@@ -145,9 +148,10 @@ def run_campaign(
         _PARENT_FDS.add(fd)
         try:
             if backend == "local":
-                _run_local(scenario, sets, todo, workers, fd, progress, len(done), samples)
+                _run_local(scenario, sets, todo, workers, fd, progress, len(done), samples, pfl)
             else:
-                _run_dask(scenario, sets, todo, scheduler, tls, fd, progress, len(done), samples)
+                _run_dask(scenario, sets, todo, scheduler, tls, fd, progress, len(done), samples,
+                          pfl)  # fmt: skip
         finally:
             _PARENT_FDS.discard(fd)
             os.close(fd)

@@ -57,6 +57,7 @@ VARIATIONS = {
 }
 PLANT_VARIATIONS = ("friction_scale", "backlash_deg", "latency_ms", "supply_drop_v")
 ROW_METRICS = (
+    "pfl",
     "peak_contact_force_n",
     "peak_servo_torque_nm",
     "servo_overload",
@@ -78,7 +79,18 @@ CRITERIA = (
     "no return to the gesture",
     "false switches",
     "NaN in the log",
+    "power and force limiting",
 )
+PFL_FAILURES = ("permissible speed", "no transient contact allowed", "contact over its ISO/TS")
+
+
+def is_criterion(criterion: str, failure: str) -> bool:
+    """Whether a verdict's ``failure`` sentence is of ``criterion``."""
+    if criterion == "spring beyond its design deflection":
+        return failure.startswith(criterion) or "spring beyond" in failure
+    if criterion == "power and force limiting":
+        return any(text in failure for text in PFL_FAILURES)
+    return failure.startswith(criterion)
 
 
 @dataclass(frozen=True)
@@ -158,12 +170,13 @@ class World:
     (:meth:`Simulation.save`), bit for bit the run it would have been from the start
     (tests/test_fidelity.py)."""
 
-    def __init__(self, scenario: str, sets: tuple[str, ...]):
+    def __init__(self, scenario: str, sets: tuple[str, ...], pfl: bool = True):
         from ..runner.run import build_config
         from ..scenarios.social import handshake_pose, handshake_trajectory
         from ..world.simulation import Simulation
 
         self.base = build_config(scenario, sets=list(sets))
+        self.pfl = pfl  # every row's PFL table (sea_arm.safety.pfl.rows)
         self.sim = Simulation(self.base)
         self.pose = handshake_pose(self.sim, self.base.scenario)  # the IK, once
         # and the speed check, once: samples vary the people and the springs, not the moves
@@ -171,8 +184,17 @@ class World:
             self.sim, self.base.scenario, self.pose
         ).speed_fractions
         self._prefix: tuple[Config, int, object] | None = None  # (arm config, steps, snapshot)
+        self._pfl: list = []  # per arm configuration: its rows' PFL (config, RowPfl, spec)
 
     def run(self, sample: Sample) -> dict:
+        config = sample_config(self.base, sample)
+        metrics, recorder = self._simulate(config, bool(sample.variation))
+        if self.pfl:
+            metrics["pfl"] = self._row_pfl(config, sample, recorder, metrics)
+        return metrics
+
+    def _simulate(self, config: Config, varied: bool):
+        """One handshake of ``config`` (its metrics and its log's recorder)."""
         from ..scenarios.social import (
             _hand_person,
             finish,
@@ -182,11 +204,10 @@ class World:
             start,
         )
 
-        config = sample_config(self.base, sample)
         sim = self.sim
         # the gesture holds for this person's grip: rebuilt per sample (the IK pose is reused)
         trajectory = handshake_trajectory(sim, config.scenario, self.pose, self.speed_fractions)
-        if sample.variation:  # another arm every sample: no prefix to share
+        if varied:  # another arm every sample: no prefix to share
             sim.reconfigure(config)
             recorder, done = start(sim, trajectory, _hand_person), 0
         else:
@@ -199,7 +220,32 @@ class World:
             recorder,
             settle_stop(sim, trajectory),
         )
-        return finish(sim, trajectory, recorder, "hand", "grip").metrics
+        return finish(sim, trajectory, recorder, "hand", "grip").metrics, recorder
+
+    def _row_pfl(self, config: Config, sample: Sample, recorder, metrics: dict) -> dict:
+        """The row's PFL table (:mod:`sea_arm.safety.pfl.rows`): along this arm's nominal run
+        (the base person's, simulated once per arm) when the arm is the base's, on the run's own
+        states otherwise (``--vary``: another arm every sample)."""
+        from ..safety.pfl.rows import RowPfl
+        from ..scenarios.social_params import HANDSHAKE_PFL, pfl_spec
+
+        arm = replace(config, scenario=self.base.scenario)
+        found = next((kept for kept in self._pfl if kept[0] == arm), None)
+        if found is None:
+            if len(self._pfl) > 8:  # another arm every sample (--vary): keep a few
+                self._pfl.clear()
+            spec = pfl_spec(HANDSHAKE_PFL, self.sim.description)
+            as_run = "locked" if config.controller.mode == "rigid" else "sea"
+            rows = RowPfl(self.sim.model, config, as_run, spec.edge_radius_m)
+            if not sample.variation:
+                nominal, log = self._simulate(arm, False)
+                rows.set_nominal(log.controller_arrays(), nominal["gesture_marks_s"])
+            found = (arm, rows, spec)
+            self._pfl.append(found)
+        _, rows, spec = found
+        marks = None if sample.variation else metrics["gesture_marks_s"]
+        return rows.table(recorder.controller_arrays(), spec, metrics["peak_contact_force_n"],
+                          marks)  # fmt: skip
 
     def _continue_prefix(self, config: Config, trajectory):
         """The world restored to the end of the shared prefix (simulated first if this arm
@@ -255,14 +301,15 @@ def _inputs_stamp(sets: tuple[str, ...]) -> tuple:
     return tuple(stamp)
 
 
-def run_sample(scenario: str, sets: tuple[str, ...], sample: Sample) -> dict:
-    """One campaign row (never raises: a failing run is a row with its error)."""
+def run_sample(scenario: str, sets: tuple[str, ...], sample: Sample, pfl: bool = True) -> dict:
+    """One campaign row (never raises: a failing run is a row with its error); ``pfl``: with
+    its PFL table."""
     started = time.perf_counter()
     row = {"index": sample.index, "params": sample.params()}
     try:
-        key = (scenario, tuple(sets), _inputs_stamp(tuple(sets)))
+        key = (scenario, tuple(sets), _inputs_stamp(tuple(sets)), pfl)
         if key not in _WORLDS:
-            _WORLDS[key] = World(scenario, tuple(sets))
+            _WORLDS[key] = World(scenario, tuple(sets), pfl)
         metrics = _WORLDS[key].run(sample)
         failures = verdict(metrics)
         row.update(

@@ -4,13 +4,14 @@ calls with the command that replays each, and the envelope figure."""
 from __future__ import annotations
 
 import shlex
+import statistics
 from pathlib import Path
 
 import numpy as np
 
 from ..io.outputs import refuse_link, write_atomic
 from ..world.population import RANGES, Person
-from .samples import CRITERIA, VARIATIONS, Sample, sample_config
+from .samples import CRITERIA, VARIATIONS, Sample, is_criterion, sample_config
 
 
 def summarise(rows: dict[int, dict], scenario, sets, out: Path, seed, samples) -> dict:
@@ -21,14 +22,7 @@ def summarise(rows: dict[int, dict], scenario, sets, out: Path, seed, samples) -
     n = len(ordered)
     pass_rate = {}  # over every row: a run that raised passes no criterion
     for criterion in CRITERIA:
-        failing = sum(
-            any(
-                f.startswith(criterion)
-                or (criterion == "spring beyond its design deflection" and "spring beyond" in f)
-                for f in r["failures"]
-            )
-            for r in finished
-        )
+        failing = sum(any(is_criterion(criterion, f) for f in r["failures"]) for r in finished)
         pass_rate[criterion] = (len(finished) - failing) / n if n else None
     by_joint = {}  # the population's extremes per joint, named as the robot names them
     from ..runner.run import build_config
@@ -69,6 +63,9 @@ def summarise(rows: dict[int, dict], scenario, sets, out: Path, seed, samples) -
     effects = by_variation(finished)
     if effects:
         summary["by_variation"] = effects
+    pfl = pfl_summary(finished)
+    if pfl:
+        summary["pfl"] = pfl
     if finished:
         _envelope_figure(finished, out / "envelope.png")
     return summary
@@ -142,14 +139,49 @@ def margins(row: dict, designs: dict[str, float]) -> dict[str, float]:
     out["contact force over the ISO/TS 15066 limit"] = (
         1.0 - m["peak_contact_force_n"] / ISO_QUASI_STATIC_N["hand"]
     )
+    regions = (m.get("pfl") or {}).get("by_region", {}).values()
+    shares = [r["min_margin_m_s"] / r["permissible_speed_m_s"] for r in regions
+              if r.get("min_margin_m_s") is not None
+              and r.get("permissible_speed_m_s")]  # fmt: skip
+    if shares:  # the margin to the permissible speed, as a share of it, at its tightest region
+        out["power and force limiting"] = min(shares)
+    return out
+
+
+def pfl_summary(finished: list[dict]) -> dict | None:
+    """Per judged body region of the rows' PFL tables: the pass rate, the smallest and the
+    median margin to the permissible speed [m/s] and the sample of the smallest; the contact's
+    pass rate and its largest pressure."""
+    tables = [(r["index"], r["metrics"].get("pfl")) for r in finished]
+    tables = [(k, t) for k, t in tables if isinstance(t, dict)]
+    if not tables:
+        return None
+    out: dict = {"rows": len(tables), "by_region": {}}
+    for region in tables[0][1]["regions_judged"]:
+        found = [(k, t["by_region"].get(region, {})) for k, t in tables]
+        margins_m_s = [(row["min_margin_m_s"], k) for k, row in found
+                       if row.get("min_margin_m_s") is not None]  # fmt: skip
+        entry = {"pass_rate": sum(bool(row.get("pass")) for _, row in found) / len(found)}
+        if margins_m_s:
+            smallest = min(margins_m_s)
+            entry.update({
+                "min_margin_m_s": smallest[0], "min_margin_sample": smallest[1],
+                "median_margin_m_s": statistics.median(m for m, _ in margins_m_s),
+            })  # fmt: skip
+        out["by_region"][region] = entry
+    contacts = [t["contact"] for _, t in tables if t.get("contact")]
+    if contacts:
+        out["contact"] = {
+            "pass_rate": sum(bool(c["pass"]) for c in contacts) / len(contacts),
+            "max_pressure_n_per_cm2": max(c.get("pressure_n_per_cm2") or 0.0 for c in contacts),
+            "region": contacts[0]["region"],
+        }
     return out
 
 
 def _criterion_of(failure: str) -> str:
     for criterion in CRITERIA:
-        if failure.startswith(criterion) or (
-            criterion == "spring beyond its design deflection" and "spring beyond" in failure
-        ):
+        if is_criterion(criterion, failure):
             return criterion
     return failure
 

@@ -39,6 +39,7 @@ def cmd_campaign(args) -> int:
                 progress,
                 {"ca_file": args.tls_ca_file, "cert": args.tls_cert, "key": args.tls_key},
                 args.fidelity,
+                not args.no_pfl,
             )
     except KeyboardInterrupt:
         if bar is not None:
@@ -69,6 +70,19 @@ def cmd_campaign(args) -> int:
             peak, design = entry["peak_deflection_deg"], entry["design_deflection_deg"]
             text += f"; deflection up to {peak:.1f}/{design:g} deg, {entry['past_design']} past it"
         print(text)
+    pfl = summary.get("pfl")
+    if pfl:
+        for region, entry in pfl["by_region"].items():
+            text = f"  PFL {region:12s} pass rate {entry['pass_rate']:.3f}"
+            if "min_margin_m_s" in entry:
+                text += (f", margin to the permissible speed {entry['min_margin_m_s']:+.3f} m/s "
+                         f"at its smallest (#{entry['min_margin_sample']}), median "
+                         f"{entry['median_margin_m_s']:+.3f}")  # fmt: skip
+            print(text)
+        if "contact" in pfl:
+            c = pfl["contact"]
+            print(f"  PFL contact ({c['region']}) pass rate {c['pass_rate']:.3f}, pressure up to "
+                  f"{c['max_pressure_n_per_cm2']:.1f} N/cm2")  # fmt: skip
     for name, bins in summary.get("by_variation", {}).items():
         print(f"  by {name} (thirds of its range): safe, overloads, largest deflection (its "
               "median), peak contact force")  # fmt: skip
@@ -139,4 +153,9 @@ def add_parser(sub, names: list[str]) -> None:
     camp.add_argument("--out", type=_out_arg, required=True,
                       help="campaign folder (the same command resumes it)")  # fmt: skip
     camp.add_argument("--quiet", action="store_true", help="no progress bar")
+    camp.add_argument(
+        "--no-pfl",
+        action="store_true",
+        help="rows without their power-and-force-limiting table (about 5 %% faster)",
+    )
     camp.set_defaults(func=cmd_campaign)

@@ -504,7 +504,11 @@ KEYS: dict[str, Key] = {
         "deg", "each friction ramp's travel", "the bench's travel", 0, 90, low_open=True
     ),  # fmt: skip
     "scenario.ramp_load_nm": Key(
-        "N m", "the load hung for the second set of ramps (0: none)", "inside the cap", 0, 0.6
+        "N m",
+        "the load hung one way, then the other, for the two sets of ramps (0: ramps unloaded)",
+        "inside the cap",
+        0,
+        0.6,
     ),  # fmt: skip
     "scenario.reversal_torque_nm": Key(
         "N m",
@@ -518,7 +522,26 @@ KEYS: dict[str, Key] = {
         "Hz", "the slow push's frequency", "far below the spring mode", 0, 5, low_open=True
     ),  # fmt: skip
     "scenario.reversals": Key("-", "zero crossings of the slow push (0: none)", "", 0, 1000),
-}
+    # elbow-fold (sea_arm/scenarios/clamp.py)
+    "scenario.joint": Key("-", "the SEA that closes (empty: the one nearest the hand)", ""),
+    "scenario.start_deg": Key("deg", "the joint's angle before it closes", SCENE, -180, 180),
+    "scenario.hold_s": Key("s", "the goal held past the contact", SCENE, 0, 60, low_open=True),
+    "scenario.region": Key("-", "the body region caught in the fold", ISO,
+                           choices=("skull", "face", "neck", "back", "chest", "abdomen", "pelvis",
+                                    "upper_arm", "lower_arm", "hand", "thigh", "lower_leg")),
+    "scenario.lever_m": Key("m", "from the joint's axis to the contact on the closing link",
+                            "modelling choice: a forearm in the crook of the elbow", 0, 2,
+                            low_open=True),
+    "scenario.closing_sign": Key("-", "the joint's closing direction (0: toward its farther limit)",
+                                 "", -1, 1),
+    "scenario.approach_deg": Key("deg", "closing before the body part is met", SCENE, 0, 90,
+                                 low_open=True),
+    "scenario.overdrive_deg": Key("deg", "the goal's travel past the contact",
+                                  "a wrong command: a gesture that ends inside the person", 0, 90,
+                                  low_open=True),
+    "scenario.close_speed_deg_s": Key("deg/s", "the goal's mean speed while closing", SCENE, 0, 360,
+                                      low_open=True),
+}  # fmt: skip
 
 
 def _population_keys() -> None:

@@ -6,18 +6,20 @@ r"""The gear train and the bus from a bench recording: latency, friction and bac
   0.25 ms, then a parabola through the best three), averaged over the steps. What this
   measures is the age of the readings when they are logged (the bus's read time, the adapter's
   latency timer, anything the host adds), ``plant.latency_ms`` in a configuration.
-- **friction**: at a steady speed :math:`\omega` on a ramp with nobody touching, the servo's
+- **friction**: at a steady speed :math:`\omega` on a ramp under a hung load, the servo's
   motor torque :math:`k_h e - (\tau_{stall}/\omega_0)\,\omega` (holding stiffness
   :math:`k_h` from the holds, the datasheet's torque-speed line, :math:`e` the goal a latency
-  earlier minus the reading) balances the gear train's friction and the spring's torque,
-  :math:`F(\omega) = k_h e - (\tau_{stall}/\omega_0)\omega + K_s \delta`. Each ramp's mean
+  earlier minus the reading) balances the gear train's friction and the load through the
+  spring (at a steady speed, the hung torque :math:`\tau_L`),
+  :math:`F(\omega) = k_h e - (\tau_{stall}/\omega_0)\omega + \tau_L`. Each ramp's mean
   gives one :math:`(\omega, F)`; Coulomb and viscous friction are the least-squares line
   :math:`F = T_c\,\mathrm{sign}\,\omega + b\,\omega` (scipy.optimize.least_squares), with
   95 % intervals from resampling the ramps. The viscous term is what is left beyond the
   datasheet's back-EMF slope, so it is only as good as that slope and :math:`k_h`: on an MX-28
-  it is 7 % of :math:`c`, and 1 % on :math:`k_h` is 15 % on it. Ramps repeated under a hung
-  load give :math:`k_h` at speed, where no stiction biases it (the error shifts by the load over
-  :math:`k_h`): the three are then fitted together.
+  it is 7 % of :math:`c`, and 1 % on :math:`k_h` is 15 % on it. Ramps under two hung loads
+  give :math:`k_h` at speed, where no stiction biases it (the error shifts by the load over
+  :math:`k_h`): the three are then fitted together. A load also keeps the horn pressed on one
+  side of the backlash; on unloaded ramps it floats in it, and the error with it.
 - **backlash**: at each slow zero crossing of a push with the goal held, the horn crosses the
   gear train's dead band and the servo's encoder (on the horn) moves by about its width, then
   the position loop takes it back. Each crossing is replayed with the identified actuator
@@ -41,7 +43,7 @@ from .recording import Recording
 
 RAMP_MIN_SPEED_RAD_S = math.radians(1.0)  # slower is a hold, not a ramp
 RAMP_SETTLE_S = 0.25  # after a ramp starts: the loop (3 time constants) and the arm settle [s]
-RAMP_MIN_S = 0.2  # a ramp read over at least this long [s]
+RAMP_MIN_S = 0.3  # a ramp read over at least this long [s]
 RAMP_STRAIGHT_RAD = 3 * 2 * math.pi / 4096  # a quantised goal within 3 ticks of its line
 LOADED_RAMPS_NM = 0.05  # ramps this far apart in load fit the holding stiffness too [N m]
 STEP_MIN_RAD = math.radians(2.0)  # a goal step, not a ramp's sample
@@ -86,8 +88,11 @@ def ramps(rec: Recording, torque_tol_nm: float) -> list[tuple[int, int, float]]:
     out = []
     for sign in (1.0, -1.0):
         for a, b in _runs(sign * speed > RAMP_MIN_SPEED_RAD_S):
+            # as long off both ends: the out and back windows then span the same angles, so
+            # that a load that depends on the angle (the output's own weight) is the same in
+            # both directions and cannot read as friction
             a = int(np.searchsorted(t, t[a] + RAMP_SETTLE_S))
-            b -= n
+            b = int(np.searchsorted(t, t[b - 1] - RAMP_SETTLE_S))
             if b <= a or t[b - 1] - t[a] < RAMP_MIN_S:
                 continue
             if np.ptp(torque[a:b]) > torque_tol_nm:
@@ -101,12 +106,12 @@ def ramps(rec: Recording, torque_tol_nm: float) -> list[tuple[int, int, float]]:
 
 
 def fit_friction(rec: Recording, runs, holding_stiffness: float, back_emf_nm_s: float,
-                 ks_nm_per_rad: float, offset_rad: float, latency_s: float,
+                 latency_s: float,
                  rng: np.random.Generator, replicates: int,
                  latency_sd_s: float = 0.0):  # fmt: skip
     """Coulomb and viscous friction from the ramps (see the module's text), and the holding
     stiffness at speed where ramps were run under two loads (else ``holding_stiffness``, from
-    the holds): e = (T_c sign w + (b + c) w - Ks d) / k_h, linear in T_c/k_h, (b + c)/k_h and
+    the holds): e = (T_c sign w + (b + c) w - tau_L) / k_h, linear in T_c/k_h, (b + c)/k_h and
     1/k_h."""
     from scipy.optimize import least_squares
 
@@ -123,9 +128,16 @@ def fit_friction(rec: Recording, runs, holding_stiffness: float, back_emf_nm_s: 
                                        - rec.servo_rad[a:b])) for a, b, _ in runs])  # fmt: skip
 
     w = np.array([speed for _, _, speed in runs])
-    e = errors(latency_s)
-    load = np.array([ks_nm_per_rad * (float(np.mean(rec.spring_rad[a:b])) - offset_rad)
-                     for a, b, _ in runs])  # fmt: skip
+    # a goal written is held until the next: on a ramp the servo's loop sees a staircase behind
+    # the line through the written goals by half the hold, as its loop samples it (continuously
+    # on hardware; a simulated plant's at the start of each integrator step)
+    period = float(np.median(np.diff(t)))
+    hold_s = 0.5 * max(period - (rec.integrator_step_s or 0.0), 0.0)
+    e = errors(latency_s + hold_s)
+    # the load through the spring at a steady speed: the hung torque itself (the masses are
+    # known; Ks times the spring encoder's reading is off by up to half a count, 0.6 % of the
+    # bench's 0.3 N m, which is 10 % on the viscous term)
+    load = np.array([float(np.mean(rec.applied_torque_nm[a:b])) for a, b, _ in runs])
     loaded = np.ptp(load) > LOADED_RAMPS_NM
     # (where the horn sits in the backlash, pressed by a load or floating without one, is left
     # out: correcting the loaded ramps by half the band either way made every fit worse)
@@ -143,18 +155,22 @@ def fit_friction(rec: Recording, runs, holding_stiffness: float, back_emf_nm_s: 
 
     coulomb, viscous, k = solve(np.arange(len(w)))
     draws = []
-    for _ in range(replicates):  # ramps resampled, and the latency drawn from its interval
-        pick = rng.integers(0, len(w), len(w))
-        if len(set(np.sign(w[pick]))) < 2:
+    # resampled by speed: a speed's ramps (both ways, both loads) are drawn together, so that
+    # what the straight line misses between speeds widens the interval, not only the scatter
+    speeds = np.round(np.abs(w), 6)
+    groups = [np.flatnonzero(speeds == v) for v in np.unique(speeds)]
+    for _ in range(replicates):  # speeds resampled, and the latency drawn from its interval
+        pick = np.concatenate([groups[g] for g in rng.integers(0, len(groups), len(groups))])
+        if len(set(np.sign(w[pick]))) < 2 or len(set(speeds[pick])) < 2:
             continue
         # a ramp's goal is a line: a latency d later shifts its error by -w d
         shifted = e - w * rng.normal(0.0, latency_sd_s) if latency_sd_s else e
         draws.append(solve(pick, shifted))
     low, high = np.percentile(np.array(draws), [2.5, 97.5], axis=0)
-    method = ("steady ramps under two loads: e = (T_c sign w + (b + c) w - Ks d) / k_h, least "
-              "squares" if loaded else "steady ramps: k_h e - back-EMF + Ks d, least squares "
+    method = ("steady ramps under two loads: e = (T_c sign w + (b + c) w - tau_L) / k_h, least "
+              "squares" if loaded else "steady ramps: k_h e - back-EMF + tau_L, least squares "
               "(k_h from the holds)")  # fmt: skip
-    method += "; ramps resampled, the latency drawn from its interval"
+    method += "; speeds resampled, the latency drawn from its interval"
     points = list(zip(w.tolist(), (k * e - back_emf_nm_s * w + load).tolist(), strict=True))
     return (
         Estimate(float(coulomb), float(low[0]), float(high[0]), "N m", method, len(w)),

@@ -146,7 +146,6 @@ def fit_gear(ident: Identification, rng: np.random.Generator, replicates: int) -
     tol = torque_tolerance(rec.applied_torque_nm)
     facts = rec.facts
     stall, speed = DYNAMIXEL[facts.servo_model].at_supply(facts.supply_v)
-    ks = ident.stiffness.ks.value
     found_ramps, steps = ramps(rec, tol), goal_steps(rec, tol)
     crossing_windows = crossings(rec, tol)
     latency, backlash = 0.0, 0.0
@@ -165,8 +164,8 @@ def fit_gear(ident: Identification, rng: np.random.Generator, replicates: int) -
             gear.missing.append(str(why))
         try:
             gear.coulomb, gear.viscous, gear.ramps = fit_friction(
-                rec, found_ramps, ident.servo.holding_stiffness.value, stall / speed, ks,
-                ident.stiffness.offset_rad, latency, rng, replicates,
+                rec, found_ramps, ident.servo.holding_stiffness.value, stall / speed,
+                latency, rng, replicates,
                 (gear.latency.high - gear.latency.low) / 3.92 if gear.latency else 0.0,
             )  # fmt: skip
             ident.gear = gear  # the next replays carry the friction

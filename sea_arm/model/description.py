@@ -53,9 +53,11 @@ BUILT_IN = ("arm", "bench", "rig")
 SUFFIX = ".robot.toml"
 ADDED_FRAME = "sea_palm"  # the palm frame added to a model whose URDF has none at the palm point
 SECTIONS = ("name", "urdf", "sea_toml", "servos", "springs", "hand", "forearm", "gestures",
-            "handshake", "wave", "person", "regions", "payload_link", "view", "config",
-            "sources")  # fmt: skip
-REGION_NAMES = ("hand", "lower_arm", "upper_arm", "chest", "face")
+            "handshake", "wave", "person", "regions", "surfaces", "payload_link", "view",
+            "config", "sources")  # fmt: skip
+# ISO/TS 15066's body regions (sea_arm/safety/pfl/body_model.py; a test keeps them equal)
+REGION_NAMES = ("skull", "face", "neck", "back", "chest", "abdomen", "pelvis", "upper_arm",
+                "lower_arm", "hand", "thigh", "lower_leg")  # fmt: skip
 
 
 def _err(key: str, value: Any, expected: str, path: Path) -> ConfigError:
@@ -126,6 +128,8 @@ class RobotDescription:
     person_facing: tuple[float, float, float] = (-1.0, 0.0, 0.0)
     handshake_height_m: float | None = None
     regions: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    # the fillet of its shapes' edges [m] ([surfaces] edge_radius_mm; None: the package's 1 mm)
+    edge_radius_m: float | None = None
     payload_link: str = ""
     # arm-hold's poses: the palm at least this high [m] and outside these boxes (the torso:
     # [[x, y, z] low corner, [x, y, z] high corner], world) [m]
@@ -291,6 +295,15 @@ def parse(data: dict, path: Path) -> RobotDescription:
     height = person.get("handshake_height_m")
     if height is not None and (isinstance(height, bool) or not isinstance(height, (int, float))):
         raise _err("person.handshake_height_m", height, "a height [m]", path)
+    surfaces = _table(data, "surfaces", path)
+    unknown = set(surfaces) - {"edge_radius_mm"}
+    if unknown:
+        raise _err(f"surfaces.{sorted(unknown)[0]}", surfaces[sorted(unknown)[0]],
+                   "only edge_radius_mm", path)  # fmt: skip
+    edge = surfaces.get("edge_radius_mm")
+    if edge is not None and (isinstance(edge, bool) or not isinstance(edge, (int, float))
+                             or not 0.0 < edge <= 100.0):  # fmt: skip
+        raise _err("surfaces.edge_radius_mm", edge, "an edge fillet radius in (0, 100] mm", path)
     sources = _table(data, "sources", path)
     name = _text(data, "name", path, path.name.removesuffix(SUFFIX).removesuffix(".toml"))
     return RobotDescription(
@@ -317,6 +330,7 @@ def parse(data: dict, path: Path) -> RobotDescription:
         person_facing=_vector(person, "person.facing", path, [-1.0, 0.0, 0.0]),
         handshake_height_m=None if height is None else float(height),
         regions=regions,
+        edge_radius_m=None if edge is None else float(edge) * 1e-3,
         payload_link=_text(data, "payload_link", path, hand_link),
         view_target_m=_vector(view, "view.target_m", path),
         view_distance_m=view.get("distance_m"),

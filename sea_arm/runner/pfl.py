@@ -74,7 +74,8 @@ def _result(plan: PflPlan, metrics: dict, out: Path) -> dict:
         "judged_pass": {
             name: bool(pfl["by_region"][name].get("pass")) for name in pfl["regions_judged"]
         },
-        "contact_area_cm2": pfl["contact_area_cm2"],
+        "surfaces": pfl.get("surfaces", {}),
+        "impact_pressure": pfl.get("impact_pressure", {}),
         "regions": rows,
         "speed_scale": min(scales) if scales else None,
         "effective_mass_kg": pfl["effective_mass_kg"],
@@ -177,6 +178,17 @@ def format_table(result: dict) -> str:
         "(margin = permissible - actual speed [m/s] at the instant that uses the largest "
         "share of its permissible speed; permitted and scale for the arm as run)"
     )
+    for region, checks in result.get("impact_pressure", {}).items():
+        if not checks:
+            continue
+        worst = max(checks, key=lambda c: c["pressure_n_per_cm2"] / c["pressure_limit_n_per_cm2"])
+        lines.append(
+            f"pressure, {region}: a head-on impact at the gesture's speed on the "
+            f"{worst['area'].replace('_', ' ')} from the {worst['surface']}: "
+            f"{worst['pressure_n_per_cm2']:.0f} N/cm2 vs {worst['pressure_limit_n_per_cm2']:.0f} "
+            f"({worst['force_n']:.0f} N over {worst['contact_area_cm2']:.2g} cm2): "
+            + ("pass" if all(c["pass"] for c in checks) else "FAIL")
+        )
     for name, limits in result["effective_mass_kg"].items():
         text = ", ".join(
             f"{LIMIT_SHORT[lim]} {limits[lim]['median']:.3f} ({limits[lim]['max']:.3f})"
@@ -189,9 +201,10 @@ def format_table(result: dict) -> str:
         lines.append(
             f"contact ({contact['region']}, {contact['kind']}): peak {contact['peak_force_n']:.1f} "
             f"N (limit {contact['force_limit_n']:.0f}), energy {contact['energy_j']:.3g} J (limit "
-            f"{contact['energy_limit_j']:.3g}), pressure {contact['pressure_n_per_cm2']:.1f} N/cm2 "
-            f"over {contact['contact_area_cm2']:g} cm2 (limit "
-            f"{_num(pressure_limit, '.0f', 'not tabulated')}): "
+            f"{contact['energy_limit_j']:.3g}), pressure "
+            f"{_num(contact['pressure_n_per_cm2'], '.1f', '-')} N/cm2 on the "
+            f"{contact.get('pressure_area') or '-'} from the {contact.get('surface') or '-'} "
+            f"(limit {_num(pressure_limit, '.0f', 'not tabulated')}): "
             + ("pass" if contact["pass"] else "FAIL")
         )
     if result["speed_scale"] is not None:

@@ -13,7 +13,9 @@ Criteria (each run is judged on those its metrics have):
 meet,
   no outer point of the arm faster than the ISO/TS 15066 permissible transient speed at its
   effective mass (a region where no transient contact is allowed, the face, always fails), and
-  the run's contact within its region's force, energy and pressure limits.
+  the run's contact within its region's force, energy and pressure limits;
+- **clamp** (``elbow-fold``): the force of an SEA closing on a body part, and the pressure of
+  its sharpest surface on each of the part's areas, inside ISO/TS 15066's quasi-static limits.
 
 Bench metrics are scalars of one joint; arm metrics are tables by joint: both become
 ``{joint: {metric: value}}``.
@@ -137,6 +139,10 @@ def judge(metrics: dict, config: dict) -> Verdict:
     if isinstance(pfl, dict):
         checked.append("pfl")
         failures += pfl_failures(pfl)
+    clamp = metrics.get("clamp")
+    if isinstance(clamp, dict):
+        checked.append("clamp")
+        failures += clamp_failures(clamp)
     return Verdict(not failures, failures, joints, checked)
 
 
@@ -168,4 +174,24 @@ def pfl_failures(pfl: dict) -> list[str]:
             f" N, energy {contact.get('energy_j', math.nan):.3g} J, pressure "
             f"{contact.get('pressure_n_per_cm2', math.nan):.0f} N/cm2)"
         )
+    return failures
+
+
+def clamp_failures(clamp: dict) -> list[str]:
+    """The clamping case against ISO/TS 15066's quasi-static limits (force, pressure per area)."""
+    region = clamp.get("region", "").replace("_", " ")
+    failures = []
+    if clamp.get("peak_force_n", 0.0) > clamp.get("quasi_static_limit_n", math.inf):
+        failures.append(
+            f"clamping a {region}: {clamp['peak_force_n']:.0f} N over its quasi-static limit "
+            f"{clamp['quasi_static_limit_n']:.0f} N ({clamp.get('time_above_limit_s', 0.0):.2f} s "
+            "above it)"
+        )
+    for check in clamp.get("pressure_by_area", []):
+        if not check.get("pass", True):
+            failures.append(
+                f"clamping the {check['area'].replace('_', ' ')}: "
+                f"{check['pressure_n_per_cm2']:.0f} N/cm2 from the {check['surface']} over its "
+                f"quasi-static limit {check['pressure_limit_n_per_cm2']:.0f}"
+            )
     return failures

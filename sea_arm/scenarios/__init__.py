@@ -57,4 +57,4 @@ def all_scenarios() -> list[Scenario]:
 
 
 def _load_all() -> None:
-    from . import arm_hold, bench, identify, rig, social  # noqa: F401  (each registers itself)
+    from . import arm_hold, bench, clamp, identify, rig, social  # noqa: F401  (each registers itself)

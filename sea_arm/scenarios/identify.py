@@ -21,10 +21,12 @@ a pass-through: no outer PID, no feedforward, goal = reference) while, in order:
 5. **goal steps** of ``goal_step_deg`` out and back, nobody touching: the servo's own response,
    for checking the identified model, and the bus's latency (how late the readings follow);
 6. **friction ramps**: the goal ramped ``ramp_deg`` out and back at each of
-   ``ramp_speeds_deg_s``, nobody touching: at a steady speed the servo's position error holds
-   its gear train's friction plus its motor's back-EMF (Coulomb from the two directions'
-   difference, viscous from the speeds), then again with ``ramp_load_nm`` hung: the error's
-   shift by the load gives the holding stiffness at speed, which the viscous term needs;
+   ``ramp_speeds_deg_s`` with ``ramp_load_nm`` hung one way, then again with it hung the other
+   way: at a steady speed the servo's position error holds its gear train's friction plus its
+   motor's back-EMF and the load (Coulomb from the two directions' difference, viscous from the
+   speeds), and the error's shift between the two loads gives the holding stiffness at speed,
+   which the viscous term needs. A load keeps the horn pressed on one side of the gear train's
+   backlash; with nobody touching it floats in it, and the error with it (0: ramps unloaded);
 7. **reversals**: a push of ``reversal_torque_nm`` turned slowly from one side to the other
    (``reversals`` zero crossings at ``reversal_frequency_hz``) while the servo holds: each
    crossing takes the horn across the gear train's backlash, which the servo's encoder sees.
@@ -75,8 +77,8 @@ class IdentifyParams:
     ring_s: float = 0.8  # free ring-down after each release [s]
     goal_step_deg: float = 20.0  # the servo's own step response, out and back
     goal_steps: int = 3  # out-and-back pairs (the latency's fit reads each step's onset)
-    ramp_speeds_deg_s: tuple[float, ...] = (5.0, 10.0, 20.0, 40.0, 80.0)  # () for none
-    ramp_deg: float = 40.0  # each ramp's travel, out and back
+    ramp_speeds_deg_s: tuple[float, ...] = (5.0, 10.0, 20.0, 40.0)  # () for none
+    ramp_deg: float = 60.0  # each ramp's travel, out and back
     # the ramps again with this hung: the servo's error shifts by load / holding stiffness, at
     # speed (no stiction), which the friction's viscous term needs to 0.5 % (0: no loaded ramps)
     ramp_load_nm: float = 0.3
@@ -308,12 +310,12 @@ def run_identify(config: Config, progress=None) -> ScenarioResult:
         for goal in (reference + math.radians(p.goal_step_deg), reference) * p.goal_steps:
             bench.goal_rad = goal
             bench.run(1.0)
-        # 6. friction ramps, out and back at each speed, free and then with a mass hung
+        # 6. friction ramps, out and back at each speed, with a mass hung one way, then the other
         far = reference + math.radians(p.ramp_deg)
-        for hung in (0.0, p.ramp_load_nm) if p.ramp_load_nm else (0.0,):
+        for hung in (-p.ramp_load_nm, p.ramp_load_nm) if p.ramp_load_nm else (0.0,):
             if hung:
-                load.set_target(sim.time_s, hung, p.mass_rise_s)
-                bench.run(p.mass_rise_s + p.settle_s)
+                load.set_target(sim.time_s, hung, 2 * p.mass_rise_s)
+                bench.run(2 * p.mass_rise_s + p.settle_s)
             for speed in p.ramp_speeds_deg_s:
                 bench.ramp(reference, far, math.radians(speed))
                 bench.ramp(far, reference, math.radians(speed))

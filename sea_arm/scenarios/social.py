@@ -271,6 +271,13 @@ def finish(sim: Simulation, trajectory, recorder, region, grip_key=None, pfl=Non
             return pfl_figure(speeds, summary=table["by_region"])
 
         figures["pfl"] = pfl_png
+
+        def body_map_png():
+            from ..safety.pfl.body_map import body_map_figure
+
+            return body_map_figure(table["by_region"], set(table["regions_judged"]))
+
+        figures["body_map"] = body_map_png
     return ScenarioResult(metrics, full_log, figures)
 
 

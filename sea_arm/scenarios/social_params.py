@@ -173,10 +173,10 @@ WAVE_BUMP_PFL = PflSpec(WAVE_REGIONS, "lower_arm", True, _wave_slowed, "wave")  
 
 
 def pfl_spec(spec: PflSpec, description) -> PflSpec:
-    """``spec`` with the body regions ``description`` says its gesture can meet."""
-    regions = description.regions.get(spec.gesture)
-    if not regions or tuple(regions) == spec.regions:
-        return spec
+    """``spec`` with the body regions ``description`` says its gesture can meet, and its
+    edges' fillet."""
     import dataclasses
 
-    return dataclasses.replace(spec, regions=tuple(regions))
+    regions = description.regions.get(spec.gesture) or spec.regions
+    edge = description.edge_radius_m or spec.edge_radius_m
+    return dataclasses.replace(spec, regions=tuple(regions), edge_radius_m=edge)

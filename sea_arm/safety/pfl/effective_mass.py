@@ -183,6 +183,20 @@ class ContactInertia:
         pin.computeJointJacobians(self.model, self.data, q)
         pin.updateFramePlacements(self.model, self.data)
 
+    def update_limit(self, q: np.ndarray, limit: str) -> None:
+        """:meth:`update` for one limit only: the kinematics, the Jacobians and ``limit``'s
+        inverse inertia (the others are left as they were)."""
+        model, data = (
+            (self.simulated, self.simulated_data)
+            if limit == "rigid_sim"
+            else (self.model, self.data)
+        )
+        upper = pin.crba(model, data, q)
+        M = np.triu(upper) + np.triu(upper, 1).T
+        free = self.free[limit]
+        self._inverse[limit] = np.linalg.inv(M if len(free) == len(M) else M[np.ix_(free, free)])
+        pin.computeJointJacobians(self.model, self.data, q)
+
     def inverse_inertia(self, limit: str) -> np.ndarray:
         """The inverse joint-space inertia over ``limit``'s free coordinates [1/(kg m^2)]
         (after :meth:`update`; rows in ``self.free[limit]`` order)."""

@@ -24,21 +24,28 @@ it): its margin is :math:`-|v|` and it never passes, whatever the speed; no scal
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ...errors import ModelError
 from ...model.dynamics import RobotModel
 from .body_model import (
-    CM2_PER_M2,
-    CONTACT_AREA_M2,
     REGIONS,
     BodyRegion,
+    areas_of,
     permissible_speed_m_s,
     reduced_mass_kg,
 )
 from .body_model import transferred_energy_j as energy_j
+from .contact import (
+    EDGE_RADIUS_M,
+    Surface,
+    force_at_pressure,
+    limiting_surface,
+    link_surfaces,
+    pressure_check,
+)
 from .effective_mass import LIMITS, ContactInertia, effective_mass_along, largest_effective_mass
 from .spec import PflSpec
 from .surface import outer_points
@@ -65,6 +72,7 @@ class GestureSpeeds:
         mass_kg: per limit, ``(n, P)`` effective masses along each point's motion [kg].
         reference: per reference point, ``{"speed_m_s": (n,), limit: (n,) [kg]}``.
         as_run: the limit of the arm as it ran (``sea``, or ``locked`` for a rigid run).
+        surfaces: per link, its convex surfaces (:mod:`.contact`): what sets the pressure.
     """
 
     time_s: np.ndarray
@@ -74,6 +82,7 @@ class GestureSpeeds:
     mass_kg: dict[str, np.ndarray]
     reference: dict[str, dict[str, np.ndarray]]
     as_run: str
+    surfaces: dict[str, list[Surface]] = field(default_factory=dict)
 
 
 def joint_series(log: dict, model: RobotModel) -> tuple[np.ndarray, np.ndarray]:
@@ -96,7 +105,8 @@ def moving_links(model: RobotModel) -> set[str]:
     return {frame.name for frame in model.model.frames if frame.parentJoint > 0}
 
 
-def gesture_speeds(log: dict, inertia: ContactInertia, as_run: str = "sea") -> GestureSpeeds:
+def gesture_speeds(log: dict, inertia: ContactInertia, as_run: str = "sea",
+                   edge_radius_m: float = EDGE_RADIUS_M) -> GestureSpeeds:  # fmt: skip
     """:class:`GestureSpeeds` of a run's controller-period ``log``."""
     model = inertia.robot
     groups = outer_points(model.urdf_path, moving_links(model))
@@ -152,13 +162,41 @@ def gesture_speeds(log: dict, inertia: ContactInertia, as_run: str = "sea") -> G
     for j, name in enumerate(references):
         reference[name]["speed_m_s"] = norm[:, count + j]
     touching = log.get("human.touching", np.zeros(n)).astype(bool)
-    return GestureSpeeds(log["time_s"], ~touching, links, speed, mass, reference, as_run)
+    surfaces = link_surfaces(model.urdf_path, set(links), edge_radius_m)
+    return GestureSpeeds(log["time_s"], ~touching, links, speed, mass, reference, as_run, surfaces)
+
+
+def pressure_force_n(surfaces: list[Surface], body: BodyRegion) -> tuple[float, str]:
+    """The transient force [N] at which the sharpest of ``surfaces`` reaches the transient
+    pressure limit of one of ``body``'s areas (the lowest over its areas; inf without surfaces),
+    and that surface and area in words."""
+    best, where = np.inf, ""
+    if not body.transient_allowed:
+        return 0.0, ""
+    for area in areas_of(body.name):
+        if not surfaces:
+            break
+        surface = limiting_surface(surfaces, area)
+        force = force_at_pressure(area.pressure_limit(transient=True), surface, area)
+        if force < best:
+            best, where = force, f"{surface.describe()} on the {area.label}"
+    return float(best), where
+
+
+def point_forces(speeds: GestureSpeeds, body: BodyRegion) -> np.ndarray:
+    """The permissible transient force ``(P,)`` [N] at each outer point: the region's force
+    limit, or less where its link's surface reaches a pressure limit first."""
+    by_link = {link: pressure_force_n(speeds.surfaces.get(link, []), body)[0]
+               for link in set(speeds.links)}  # fmt: skip
+    forces = np.array([by_link[link] for link in speeds.links])
+    return np.minimum(forces, body.transient_force_n)
 
 
 def permissible(speeds: GestureSpeeds, body: BodyRegion, limit: str) -> np.ndarray:
     """Permissible speeds ``(n, P)`` [m/s] of ``body`` at every point and instant, in ``limit``."""
     return np.broadcast_to(
-        permissible_speed_m_s(body, speeds.mass_kg[limit]), speeds.speed_m_s.shape
+        permissible_speed_m_s(body, speeds.mass_kg[limit], point_forces(speeds, body)[None, :]),
+        speeds.speed_m_s.shape,
     )
 
 
@@ -192,9 +230,16 @@ def region_summary(speeds: GestureSpeeds, body: BodyRegion) -> dict:
     limit's largest share of its permissible speed over the gesture (``speed_use_by_limit``:
     1 / it is how much faster the gesture could run); the speed scale that would comply (None:
     no slowing needed, or no speed helps: the face)."""
+    forces = point_forces(speeds, body)
+    weakest = int(np.argmin(forces)) if len(forces) else 0
     out = {
         "transient_contact_allowed": body.transient_allowed,
-        "permissible_force_n": body.permissible_transient_force_n(),
+        "permissible_force_n": float(forces[weakest]) if len(forces) else body.transient_force_n,
+        "pressure_limited_by": pressure_force_n(
+            speeds.surfaces.get(speeds.links[weakest], []), body
+        )[1]
+        if len(forces) and forces[weakest] < body.transient_force_n
+        else None,
     }
     if not body.transient_allowed:
         out["rule"] = FACE_RULE
@@ -219,7 +264,8 @@ def region_summary(speeds: GestureSpeeds, body: BodyRegion) -> dict:
             "permissible_speed_m_s": float(allowed[k, p]),
             "effective_mass_kg": {lim: float(speeds.mass_kg[lim][k, p]) for lim in LIMITS},
             "permissible_speed_by_limit_m_s": {
-                lim: float(permissible_speed_m_s(body, speeds.mass_kg[lim][k, p])) for lim in LIMITS
+                lim: float(permissible_speed_m_s(body, speeds.mass_kg[lim][k, p], forces[p]))
+                for lim in LIMITS
             },
             "speed_use_by_limit": by_limit,
         }
@@ -233,13 +279,17 @@ def region_summary(speeds: GestureSpeeds, body: BodyRegion) -> dict:
     return out
 
 
-def contact_summary(peak_force_n: float, body: BodyRegion, transient: bool) -> dict:
-    """The run's contact against the region's limits: force, energy :math:`F^2/2K` and pressure
-    over :data:`~.body_model.CONTACT_AREA_M2`."""
+def contact_summary(peak_force_n: float, body: BodyRegion, transient: bool,
+                    surfaces: list[Surface]) -> dict:  # fmt: skip
+    """The run's contact against the region's limits: force, energy :math:`F^2/2K` and the peak
+    pressure on each of the region's areas from the sharpest of the touching link's
+    ``surfaces`` (:mod:`.contact`); the highest share of its limit is the contact's."""
     force_limit = body.force_limit_n(transient)
-    pressure = peak_force_n / (CONTACT_AREA_M2 * CM2_PER_M2)
-    pressure_limit = body.pressure_limit(transient)
     energy, energy_limit = energy_j(peak_force_n, body), energy_j(force_limit, body)
+    by_area = [pressure_check(peak_force_n, surfaces, a, transient) for a in areas_of(body.name)]
+    by_area = [c for c in by_area if c is not None]
+    worst = max(by_area, key=lambda c: c["pressure_n_per_cm2"] / max(
+        c["pressure_limit_n_per_cm2"], 1e-12)) if by_area else None  # fmt: skip
     return {
         "region": body.name,
         "kind": "transient" if transient else "quasi-static",
@@ -247,15 +297,42 @@ def contact_summary(peak_force_n: float, body: BodyRegion, transient: bool) -> d
         "force_limit_n": force_limit,
         "energy_j": energy,
         "energy_limit_j": energy_limit,
-        "pressure_n_per_cm2": pressure,
-        "pressure_limit_n_per_cm2": pressure_limit,
-        "contact_area_cm2": CONTACT_AREA_M2 * CM2_PER_M2,
+        "pressure_n_per_cm2": worst["pressure_n_per_cm2"] if worst else None,
+        "pressure_limit_n_per_cm2": worst["pressure_limit_n_per_cm2"] if worst else None,
+        "pressure_area": worst["area"] if worst else None,
+        "surface": worst["surface"] if worst else None,
+        "contact_area_cm2": worst["contact_area_cm2"] if worst else None,
+        "pressure_by_area": by_area,
         "pass": bool(
             peak_force_n <= force_limit
             and energy <= energy_limit
-            and (pressure_limit is None or pressure <= pressure_limit)
+            and all(c["pass"] for c in by_area)
         ),
     }
+
+
+def impact_pressures(speeds: GestureSpeeds, body: BodyRegion) -> list[dict]:
+    """Each of ``body``'s areas hit by the arm as it ran: at every judged, moving instant and
+    point the force of a head-on impact, :math:`F = |v|\\sqrt{\\mu K}`; its largest per link,
+    pressed by that link's sharpest surface, against the area's transient pressure limit; the
+    worst link's (an empty list where the region allows no transient contact)."""
+    if not body.transient_allowed or not speeds.links:
+        return []
+    mass = speeds.mass_kg[speeds.as_run]
+    with np.errstate(divide="ignore"):
+        inverse = np.where(np.isinf(mass), 0.0, 1.0 / mass)
+    mu = 1.0 / (1.0 / body.effective_mass_kg + inverse)
+    moving = speeds.judged[:, None] & (speeds.speed_m_s > MOVING_SPEED_M_S)
+    force = np.where(moving, speeds.speed_m_s * np.sqrt(mu * body.spring_constant_n_per_m), 0.0)
+    links = np.array(speeds.links)
+    peak = {link: float(force[:, links == link].max()) for link in set(speeds.links)}
+    out = []
+    for area in areas_of(body.name):
+        checks = [pressure_check(f, speeds.surfaces[link], area, True) | {"link": link}
+                  for link, f in peak.items() if speeds.surfaces.get(link)]  # fmt: skip
+        if checks:
+            out.append(max(checks, key=lambda c: c["pressure_n_per_cm2"]))
+    return out
 
 
 def _nearest_link(inertia: ContactInertia, point: np.ndarray) -> str:
@@ -321,6 +398,12 @@ def impact_summary(log: dict, inertia: ContactInertia, body: BodyRegion) -> dict
     }
 
 
+def _contact_link(model: RobotModel, speeds: GestureSpeeds) -> str:
+    """The link a grip or a hold touches: the hand's link (the palm's reference point)."""
+    hand = REFERENCE_POINTS["palm"][0]
+    return hand if hand in speeds.surfaces else (speeds.links[-1] if speeds.links else "")
+
+
 def reference_summary(speeds: GestureSpeeds) -> dict:
     """Median and largest effective mass [kg] along the motion of each reference point while it
     moves (judged instants), per limit."""
@@ -345,22 +428,29 @@ def pfl_metrics(
     """The compact ``pfl`` table of a run's metrics and the series behind it."""
     inertia = ContactInertia.from_config(model, config)
     as_run = "locked" if config.controller.mode == "rigid" else "sea"
-    speeds = gesture_speeds(log, inertia, as_run)
+    speeds = gesture_speeds(log, inertia, as_run, spec.edge_radius_m)
     by_region = {name: region_summary(speeds, body) for name, body in REGIONS.items()}
     scales = [by_region[r]["speed_scale"] for r in spec.regions if by_region[r]["speed_scale"]]
     metrics = {
         "as_run": as_run,
         "regions_judged": list(spec.regions),
-        "contact_area_cm2": CONTACT_AREA_M2 * CM2_PER_M2,
+        "surfaces": {
+            link: [x.describe() for x in found] for link, found in speeds.surfaces.items()
+        },
         "by_region": by_region,
+        "impact_pressure": {r: impact_pressures(speeds, REGIONS[r]) for r in spec.regions},
         "speed_scale": min(scales) if scales else None,
         "effective_mass_kg": reference_summary(speeds),
         "contact": None,
     }
     if spec.contact_region and peak_force_n > 0.0:
         body = REGIONS[spec.contact_region]
-        contact = contact_summary(peak_force_n, body, spec.contact_transient)
+        impact = impact_summary(log, inertia, body) if spec.contact_transient else None
+        link = impact["link"] if impact else _contact_link(model, speeds)
+        surfaces = speeds.surfaces.get(link) or [x for v in speeds.surfaces.values() for x in v]
+        contact = contact_summary(peak_force_n, body, spec.contact_transient, surfaces)
+        contact["link"] = link
         if spec.contact_transient:
-            contact["impact"] = impact_summary(log, inertia, body)
+            contact["impact"] = impact
         metrics["contact"] = contact
     return metrics, speeds

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .body_model import REGIONS
+from .contact import EDGE_RADIUS_M
 
 
 @dataclass(frozen=True)
@@ -25,6 +26,8 @@ class PflSpec:
             frequencies x scale); the person's own timing is kept. None: no time scale.
         gesture: ``handshake`` or ``wave``: a robot description's ``[regions]`` entry of that
             name replaces ``regions`` (the regions that robot's gesture can meet).
+        edge_radius_m: the fillet of the robot's edges (a description's ``[surfaces]``;
+            :mod:`.contact`).
     """
 
     regions: tuple[str, ...]
@@ -32,6 +35,7 @@ class PflSpec:
     contact_transient: bool = False
     speed_scaled: Callable[[Any, float], dict[str, float]] | None = None
     gesture: str = ""
+    edge_radius_m: float = EDGE_RADIUS_M
 
     def __post_init__(self):
         for name in (*self.regions, *([self.contact_region] if self.contact_region else [])):
