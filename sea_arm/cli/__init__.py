@@ -30,6 +30,7 @@ from . import (
     report,
     robot,
     run,
+    safety_case,
     seaify,
     spring,
     validate,
@@ -51,6 +52,7 @@ COMMANDS = (
     spring,
     design,
     pfl,
+    safety_case,
     identify,
     hw,
 )
