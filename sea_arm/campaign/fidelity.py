@@ -8,6 +8,8 @@ from .samples import FIDELITIES, run_sample
 
 # the fast-vs-exact tolerances of tests/test_fidelity.py, applied to another robot's handful
 FIDELITY_SERVO_TOL = 0.03  # of the servo's cap
+FIDELITY_AT_CAP_TOL_S = 0.005  # time at the cap, where a run touches it: a quarter of the
+# overload rule's 20 ms, and more than a fast step (2 ms)
 FIDELITY_DEFLECTION_TOL = 0.03  # relative
 FIDELITY_FORCE_TOL, FIDELITY_FORCE_FLOOR_N = 0.03, 0.2  # relative, or 0.2 N
 
@@ -17,7 +19,8 @@ FIDELITY_CHECK_SAMPLES = 6  # people of the campaign's own seed and population
 
 def fidelity_differences(exact: dict, fast: dict, caps: dict[str, float]) -> list[str]:
     """Where a fast row leaves an exact row's tolerances (empty: it agrees): the verdict, each
-    servo's peak torque (of its cap), each spring's peak deflection, the peak contact force."""
+    servo's peak torque (of its cap; where either run touches the cap, its time there), each
+    spring's peak deflection, the peak contact force."""
     out = []
     if exact["failures"] != fast["failures"]:
         out.append(f"verdict {exact['failures']} vs {fast['failures']}")
@@ -25,6 +28,15 @@ def fidelity_differences(exact: dict, fast: dict, caps: dict[str, float]) -> lis
         return out + ([] if exact["metrics"] is fast["metrics"] else ["an error"])
     e, f = exact["metrics"], fast["metrics"]
     for joint, torque in e["peak_servo_torque_nm"].items():
+        at_cap = ((e.get("servo_at_cap_s") or {}).get(joint, 0.0),
+                  (f.get("servo_at_cap_s") or {}).get(joint, 0.0))  # fmt: skip
+        if max(at_cap) > 0.0:
+            # a touch of the cap: a peak a step long is not resolved by a longer step; what the
+            # verdict reads is the time at the cap against the overload rule (the verdicts
+            # above agree), so that time must agree
+            if abs(at_cap[0] - at_cap[1]) > FIDELITY_AT_CAP_TOL_S:
+                out.append(f"{joint} at its cap {at_cap[1] * 1e3:.0f} vs {at_cap[0] * 1e3:.0f} ms")
+            continue
         gap = abs(f["peak_servo_torque_nm"][joint] - torque) / caps[joint]
         if gap > FIDELITY_SERVO_TOL:
             out.append(f"{joint} servo peak {gap:.1%} of its cap apart")

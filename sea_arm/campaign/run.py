@@ -137,7 +137,12 @@ def run_campaign(
                 stacklevel=2,
             )
             sets = FIDELITIES[used] + user_sets
-        write_atomic(out / "campaign.json", json.dumps(manifest, indent=2) + "\n")
+        from ..io.provenance import provenance, read_files
+
+        made = provenance(read_files(base))
+        # what made this campaign (not compared on a resume: the last start's)
+        write_atomic(out / "campaign.json",
+                     json.dumps({**manifest, "provenance": made}, indent=2) + "\n")  # fmt: skip
         repair_rows(rows_path)
         done = read_rows(rows_path)
         todo = [s for s in all_samples if s.index not in done]
@@ -167,6 +172,7 @@ def run_campaign(
                 "workers": workers,
                 "fidelity": used,
                 "fidelity_requested": fidelity,
+                "provenance": made,
             }
         )
         write_atomic(out / "summary.json", json.dumps(summary, indent=2) + "\n")

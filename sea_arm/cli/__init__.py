@@ -59,20 +59,28 @@ COMMANDS = (
 __all__ = ["COMMANDS", "build_parser", "main"]
 
 
-def build_parser() -> argparse.ArgumentParser:
-    from importlib.metadata import PackageNotFoundError, version
+class _Versions(argparse.Action):
+    """``--version``: sea-arm's and its engines' versions, one per line."""
 
-    try:
-        release = version("sea-arm")
-    except PackageNotFoundError:  # a source tree, not installed
-        release = "unknown"
+    def __call__(self, parser, namespace, values, option_string=None):
+        from ..io.provenance import versions
+
+        found = versions()
+        print(f"sea-arm {found.pop('sea-arm') or 'unknown'}")
+        for name, value in found.items():
+            print(f"  {name} {value or 'not installed'}")
+        parser.exit()
+
+
+def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="sea-arm",
         description=__doc__.splitlines()[0],
         epilog="Results go to runs/ by default; `sea-arm keys SCENARIO` lists every key --set "
         "takes; each command's --help has the rest.",
     )
-    parser.add_argument("--version", action="version", version=f"sea-arm {release}")
+    parser.add_argument("--version", action=_Versions, nargs=0,
+                        help="sea-arm's version and its dependencies'")  # fmt: skip
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     names = [s.name for s in scenarios.all_scenarios()]
     for command in COMMANDS:
@@ -81,6 +89,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from ..io import provenance
+
+    provenance.COMMAND = ["sea-arm", *(sys.argv[1:] if argv is None else argv)]
     parser = build_parser()
     try:
         args = parser.parse_args(argv)

@@ -55,7 +55,12 @@ def cmd_bench(args) -> int:
 
 def add_parser(sub, names: list[str]) -> None:
     scenario_help = f"one of {', '.join(names)}"  # noqa: F841
-    bench = sub.add_parser("bench", help="inner-loop benchmark on the arm at 1 kHz")
+    bench = sub.add_parser(
+        "bench",
+        help="inner-loop benchmark on the arm at 1 kHz (about 10 min)",
+        description="The loop's and the campaigns' benchmarks (docs/benchmark.md). Takes about "
+        "10 minutes on 2 cores with the defaults (three rounds of 96-person campaigns).",
+    )
     bench.add_argument("--json", action="store_true", help="print the figures as JSON")
     bench.add_argument("--seconds", type=float, default=2.0, help="simulated time per repeat [s]")
     bench.add_argument("--repeats", type=int, default=7, help="repeats; medians are quoted")

@@ -110,14 +110,21 @@ def cmd_campaign(args) -> int:
     print(
         f"results in {shlex.quote(str(args.out))}/: rows.jsonl, summary.json, envelope.png, worst/"
     )
-    return 0
+    # 0: every sample safe; 1: some sample failed or raised (the campaign itself is done)
+    return 0 if summary["safe"] == summary["rows"] and not summary["errors"] else 1
 
 
 def add_parser(sub, names: list[str]) -> None:
     scenario_help = f"one of {', '.join(names)}"  # noqa: F841
     from ..campaign.run import FIDELITIES
 
-    camp = sub.add_parser("campaign", help="Monte-Carlo safety campaign, resumable")
+    camp = sub.add_parser(
+        "campaign",
+        help="Monte-Carlo safety campaign, resumable",
+        description="A Monte-Carlo safety campaign of handshakes, resumable. About 0.12 s a "
+        "person on a core at the fast fidelity, 0.3 s at the exact one (2000 people on 2 cores: "
+        "about 2 min fast, 5 min exact).",
+    )
     camp.add_argument("scenario", choices=["handshake"], help="handshake")
     camp.add_argument("--samples", type=int, required=True, help="people to draw (>= 1)")
     camp.add_argument("--seed", type=int, default=0, help="population seed (default 0)")

@@ -19,6 +19,16 @@ def _progress_bar(description: str, enabled: bool):
     refusal before any work prints its one line alone)."""
     if not enabled:
         return None, lambda: None
+    if not sys.stderr.isatty():  # redirected: one line a stage (a quarter), not a flood
+        said = [-1]
+
+        def quarter(fraction: float) -> None:
+            step = int(4 * min(max(fraction, 0.0), 1.0))
+            if step > said[0]:
+                said[0] = step
+                print(f"{description}: {25 * step}%", file=sys.stderr, flush=True)
+
+        return quarter, lambda: None
     bar = None
 
     def update(fraction: float) -> None:
@@ -119,3 +129,19 @@ class _Parser(argparse.ArgumentParser):
 def _terminate(signum, frame):
     """SIGTERM stops sea-arm the way Ctrl-C does: workers stopped, finished results kept."""
     raise KeyboardInterrupt
+
+
+def command_seconds() -> float:
+    """How long this command has taken so far [s]: since the process started (its interpreter
+    and imports included, on Linux), else since the package was imported."""
+    import time
+
+    try:
+        ticks = int(Path("/proc/self/stat").read_text().rsplit(")", 1)[1].split()[19])
+        uptime = float(Path("/proc/uptime").read_text().split()[0])
+        return max(0.0, uptime - ticks / os.sysconf("SC_CLK_TCK"))
+    except (OSError, ValueError, IndexError):
+        return time.monotonic() - _IMPORTED_S
+
+
+_IMPORTED_S = __import__("time").monotonic()

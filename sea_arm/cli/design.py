@@ -76,6 +76,9 @@ def add_parser(sub, names: list[str]) -> None:
         "arm",
         help="servo, threshold and spring per SEA joint, validated by a seeded campaign "
         "at the springs' print tolerances and the PFL of each gesture (about 10 min on 2 cores)",
+        description="Servo, threshold and spring per SEA joint, validated by a seeded campaign "
+        "at the springs' print tolerances and the PFL of each gesture. Takes about 10 minutes "
+        "on 2 cores.",
     )
     arm.add_argument("robot", help="a built-in robot (arm) or the path of a robot.toml")
     arm.add_argument("--joints", help="comma-separated SEA joints to design (default: all)")

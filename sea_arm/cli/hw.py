@@ -61,7 +61,9 @@ def cmd_hw_run(args) -> int:
         print(f"ran {args.scenario} on {args.port} (protocol {args.protocol})")
         print("\n".join(_summary({k: v for k, v in metrics.items() if k != "bus"}, out)))
         print(f"results in {out}/")
-    return 0
+    from .run import _status
+
+    return _status(metrics, out)
 
 
 def cmd_hw_check(args) -> int:

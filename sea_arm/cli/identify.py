@@ -74,7 +74,10 @@ def cmd_identify(args) -> int:
 
 def _add_identify_parser(sub) -> None:
     ide = sub.add_parser(
-        "identify", help="fit Ks, damping, P gain and torque cap from a bench recording"
+        "identify",
+        help="fit Ks, damping, P gain and torque cap from a bench recording",
+        description="Fit Ks, damping, P gain, torque cap, latency, friction and backlash from a "
+        "bench recording (about 20 s for bench-identify's).",
     )
     ide.add_argument("log", metavar="LOG",
                      help="a run folder (log.npz + config.toml, e.g. of bench-identify) or a CSV "

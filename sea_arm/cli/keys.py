@@ -17,6 +17,10 @@ def cmd_keys(args) -> int:
     from ..config.keys import table
     from ..runner.run import build_config
 
+    if args.scenario is None:  # which scenario's keys? say what there is
+        print("sea-arm keys SCENARIO: the configuration keys of one scenario; the scenarios:")
+        cmd_list(args)
+        return 0
     rows = table(build_config(args.scenario, args.config, args.set or []))
     if args.json:
         print(json.dumps(rows, indent=2))
@@ -38,8 +42,9 @@ def add_parser(sub, names: list[str]) -> None:
     keys = sub.add_parser(
         "keys", help="every configuration key of a scenario: unit, default, range, source"
     )
-    keys.add_argument("scenario", nargs="?", default="handshake", choices=names,
-                      metavar="SCENARIO", help=scenario_help + " (default: handshake)")  # fmt: skip
+    keys.add_argument("scenario", nargs="?", default=None, choices=names,
+                      metavar="SCENARIO",
+                      help=scenario_help + " (none: the list of them)")  # fmt: skip
     keys.add_argument("--json", action="store_true", help="print the table as JSON")
     keys.add_argument("--config", help="TOML file laid over the defaults (its robot's joints)")
     keys.add_argument(

@@ -15,7 +15,7 @@ def cmd_pfl(args) -> int:
 
     out = Path(args.out) if args.out else DEFAULT_RUNS / f"pfl-{args.scenario}"
     plan = command.plan(args.scenario, args.set or [], args.seed, args.region, out,
-                        args.run_scaled)  # fmt: skip
+                        args.run_scaled, args.config)  # fmt: skip
     update, close = _progress_bar(f"pfl {args.scenario}", not args.json)
     try:
         result = command.run(plan, update)
@@ -51,7 +51,8 @@ def _add_pfl_parser(sub) -> None:
     pfl.add_argument("scenario", choices=pfl_names, metavar="SCENARIO",
                      help=f"one of {', '.join(pfl_names)}")  # fmt: skip
     pfl.add_argument("--region", choices=REGION_NAMES,
-                     help="only this body region (default: all five)")  # fmt: skip
+                     help="only this body region (default: all twelve)")  # fmt: skip
+    pfl.add_argument("--config", help="TOML file laid over the defaults")
     pfl.add_argument("--out", type=_out_arg, help="results folder (default runs/pfl-SCENARIO)")
     pfl.add_argument("--json", action="store_true", help="print the result as JSON")
     pfl.add_argument("--run-scaled", action="store_true",

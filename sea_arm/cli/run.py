@@ -8,7 +8,7 @@ from pathlib import Path
 
 from ..errors import ConfigError
 from ..io.outputs import check_out_folder
-from .common import DEFAULT_RUNS, _inputs, _out_arg, _positive, _progress_bar
+from .common import DEFAULT_RUNS, _inputs, _out_arg, _positive, _progress_bar, command_seconds
 
 
 def _numbers(metrics: dict) -> list[str]:
@@ -84,8 +84,9 @@ def run_one(name: str, out: Path, config_file, sets, seed, quiet: bool, replay=T
         print(f"warning: {warning}", file=sys.stderr)
     if not quiet:
         print(
-            f"ran {name} (seed {config.seed}, controller {config.controller.mode}) "
-            f"in {metrics['wall_time_s']:.1f} s"
+            f"ran {name} (seed {config.seed}, controller {config.controller.mode}) in "
+            f"{command_seconds():.1f} s (the simulation {metrics['wall_time_s']:.1f} s; "
+            "the rest start-up, figures and the replay)"
         )
         print("\n".join(_summary(metrics, out)))
         files = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
@@ -107,8 +108,7 @@ def cmd_run(args) -> int:
                 "--viz-hold-s", hold_s, "a finite number of seconds >= 0 (omit it: until Ctrl-C)"
             )
     if args.viz != "meshcat":
-        _run(args, out)
-        return 0
+        return _status(_run(args, out), out)
     from ..runner.run import build_config
     from ..viz.live import LiveWindow, ViewerError
 
@@ -121,8 +121,18 @@ def cmd_run(args) -> int:
         return 3
     with live:  # the server ends with this block (and with this process, however it ends)
         print(f"meshcat viewer: {live.web_url}  (the run plays there once simulated)", flush=True)
-        _run(args, out)
-        return _live_view(out, live, args.viz_speed, hold_s)
+        status = _status(_run(args, out), out)
+        return _live_view(out, live, args.viz_speed, hold_s) or status
+
+
+def _status(metrics: dict, out: Path) -> int:
+    """The exit status of a finished run: 1 when its verdict is UNSAFE, else 0."""
+    import tomllib
+
+    from ..safety.verdict import judge
+
+    verdict = judge(metrics, tomllib.loads((out / "config.toml").read_text()))
+    return 1 if verdict.checked and not verdict.safe else 0
 
 
 def _run(args, out: Path) -> dict:

@@ -237,6 +237,8 @@ def _add_spring_parser(sub) -> None:
         "design",
         help="the paper's design sweep (Table 3) for a target stiffness; takes "
         "about a minute on 2 cores (the sweep, then the finalists at print tolerances)",
+        description="The paper's design sweep (Table 3) for a target stiffness. Takes about a "
+        "minute on 2 cores: the sweep, then the finalists at print tolerances.",
     )
     des.add_argument("--target-ks-nm-per-deg", type=float,
                      help="stiffness to reach [N m/deg] (paper: 0.064)")  # fmt: skip

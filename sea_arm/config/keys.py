@@ -532,6 +532,9 @@ KEYS: dict[str, Key] = {
     "scenario.lever_m": Key("m", "from the joint's axis to the contact on the closing link",
                             "modelling choice: a forearm in the crook of the elbow", 0, 2,
                             low_open=True),
+    "scenario.contact": Key("-", "where the body part is pressed: on the closing link at "
+                            "lever_m, or by the palm (a hand pressed on a table)", "",
+                            choices=("lever", "palm")),
     "scenario.closing_sign": Key("-", "the joint's closing direction (0: toward its farther limit)",
                                  "", -1, 1),
     "scenario.approach_deg": Key("deg", "closing before the body part is met", SCENE, 0, 90,

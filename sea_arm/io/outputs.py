@@ -27,6 +27,7 @@ from ..errors import ConfigError
 # replace it whole. A folder without it (and without the results of an earlier release, see
 # :data:`EARLIER_RESULTS`) is someone else's and is never replaced.
 MARKER = ".sea-arm"
+WRITTEN_HEADER = "written:"  # the marker's list of what the run wrote follows this line
 EARLIER_RESULTS = ("metrics.json", "compare.json", "identification.json", "spring.toml")
 
 
@@ -74,6 +75,55 @@ def _check_replaceable(out: Path, key: str, inputs: Iterable[str | Path]) -> Non
         raise ConfigError(key, str(out), f"a new or empty folder, or results sea-arm wrote: it "
                           f"holds {first_names(entries)}, which the results would replace "
                           "(another --out, or empty it first)")  # fmt: skip
+    written = _written(out)
+    if written is not None:
+        foreign = [name for name in entries if name != MARKER and name not in written]
+        if foreign:
+            raise ConfigError(key, str(out), f"results sea-arm wrote, and only those: "
+                              f"{first_names(foreign)} {'is' if len(foreign) == 1 else 'are'} "
+                              "not sea-arm's and would be deleted with the old results (move "
+                              "it out, or another --out)")  # fmt: skip
+
+
+def _written(out: Path) -> set[str] | None:
+    """The names a finished run wrote into ``out`` (its marker's list; None: a marker of an
+    earlier release, which lists nothing)."""
+    try:
+        lines = (out / MARKER).read_text().splitlines()
+    except (OSError, UnicodeDecodeError):
+        return None
+    if WRITTEN_HEADER not in lines:
+        return None
+    return set(lines[lines.index(WRITTEN_HEADER) + 1 :])
+
+
+def note_written(folder: Path, name: str) -> None:
+    """Add ``name`` to the list of what sea-arm wrote in ``folder`` (a results folder written
+    whole earlier, to which a later command adds a file: ``pfl.json``, ``report.html``)."""
+    written = _written(folder)
+    if written is None or name in written or name == MARKER:
+        return
+    with contextlib.suppress(OSError):
+        with open(folder / MARKER, "a") as handle:
+            handle.write(f"{name}\n")
+
+
+def _remove_stale_stages(out: Path) -> None:
+    """Remove the staging folders of earlier runs into ``out`` that were killed (their marker
+    names a process that is gone), and only those."""
+    for stage in out.parent.glob(f".{out.name}.new-*"):
+        try:
+            lines = (stage / MARKER).read_text().splitlines()
+            pid = int(next(line for line in lines if line.startswith("pid "))[4:])
+        except (OSError, ValueError, StopIteration, UnicodeDecodeError):
+            continue  # not one of ours: left alone
+        try:
+            os.kill(pid, 0)
+            continue  # still running
+        except ProcessLookupError:
+            shutil.rmtree(stage, ignore_errors=True)
+        except PermissionError:
+            continue
 
 
 def first_names(names: list[str], count: int = 3) -> str:
@@ -122,6 +172,8 @@ def staged_folder(out: Path, key: str = "--out") -> Iterator[Path]:
     # the folders made on the way (runs/ of a first run): a failed run leaves none behind
     created = [d for d in out.absolute().parents if not d.exists()]
     check_out_folder(out, key)
+    if out.parent.is_dir():
+        _remove_stale_stages(out)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.new-", dir=out.parent))
@@ -131,8 +183,15 @@ def staged_folder(out: Path, key: str = "--out") -> Iterator[Path]:
     try:
         (stage / MARKER).write_text(
             "sea-arm results: the next run into this folder replaces it whole\n"
+            f"pid {os.getpid()}\n"
         )
         yield stage
+        # what this run wrote: the next run replaces these, and refuses to delete anything else
+        names = sorted(n for n in os.listdir(stage) if n != MARKER)
+        (stage / MARKER).write_text(
+            "sea-arm results: the next run into this folder replaces what it lists\n"
+            + WRITTEN_HEADER + "\n" + "".join(f"{n}\n" for n in names)
+        )
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         for folder in created:  # deepest first; one that now holds something stays
@@ -147,6 +206,7 @@ def staged_folder(out: Path, key: str = "--out") -> Iterator[Path]:
     os.rename(stage, out)
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
+    note_written(out.parent, out.name)  # a run inside another's results folder (pfl's scaled/)
 
 
 def write_atomic(path: Path, data: str | bytes) -> None:
@@ -166,6 +226,7 @@ def write_atomic(path: Path, data: str | bytes) -> None:
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+    note_written(path.parent, path.name)
 
 
 def refuse_link(path: Path, key: str) -> None:

@@ -13,12 +13,15 @@ import csv
 import json
 from pathlib import Path
 
+import tomllib
+
 from .. import scenarios
 from ..config.schema import CONTROLLER_MODES
 from ..errors import ConfigError
 from ..io.outputs import staged_folder
 from ..io.tables import flatten
 from ..model.description import ROBOTS
+from ..safety.verdict import judge
 from .run import _jsonable, build_config, run_scenario
 
 
@@ -63,8 +66,13 @@ def compare(
     # never mixes with this one)
     with staged_folder(Path(out_dir)) as out:
         for k, (label, config) in enumerate(configs.items()):
-            metrics = run_scenario(scenario_name, config, out / label.replace(".", "_"))
+            folder = out / label.replace(".", "_")
+            metrics = run_scenario(scenario_name, config, folder)
             table[label] = flatten(metrics)
+            verdict = judge(metrics, tomllib.loads((folder / "config.toml").read_text()))
+            if verdict.checked:
+                table[label]["verdict.safe"] = verdict.safe
+                table[label]["verdict.failures"] = "; ".join(verdict.failures)
             if progress is not None:
                 progress((k + 1) / len(configs))
         keys = sorted({key for row in table.values() for key in row})
@@ -77,9 +85,32 @@ def compare(
     return table
 
 
-def format_table(table: dict[str, dict[str, float]]) -> str:
-    labels = list(table)
+# the short table's rows: the verdict and the safety numbers, by key prefix (--all: every key)
+SUMMARY_KEYS = ("verdict.safe", "peak_contact_force_n", "peak_servo_torque_nm.",
+                "servo_at_cap_s.", "servo_overload.", "peak_spring_deflection_deg.",
+                "recovery_time_s", "switch_count", "false_switches", "pfl.speed_scale")  # fmt: skip
+SUMMARY_ROWS = 20
+
+
+def summary_keys(table: dict[str, dict]) -> list[str]:
+    """The keys of the short table: the verdict and the key safety numbers (at most
+    ``SUMMARY_ROWS``), then each judged region's PFL margin while there is room."""
     keys = sorted({key for row in table.values() for key in row})
+    chosen = [k for p in SUMMARY_KEYS for k in keys if k == p or (p.endswith(".") and
+                                                                  k.startswith(p))]  # fmt: skip
+    chosen += [k for k in keys if k.startswith("pfl.by_region.") and k.endswith(".min_margin_m_s")]
+    return list(dict.fromkeys(chosen))[:SUMMARY_ROWS]
+
+
+def all_safe(table: dict[str, dict]) -> bool:
+    """Whether every variant that has a verdict is safe."""
+    return all(row.get("verdict.safe", True) for row in table.values())
+
+
+def format_table(table: dict[str, dict[str, float]], keys: list[str] | None = None) -> str:
+    labels = list(table)
+    keys = keys if keys is not None else sorted({key for row in table.values() for key in row})
+    keys = [k for k in keys if k != "verdict.failures"]
     width = max([len(k) for k in keys] + [6])
     cell = max([len(label) + 2 for label in labels] + [12])
     lines = ["metric".ljust(width) + "".join(label.rjust(cell) for label in labels)]

@@ -38,10 +38,17 @@ class PflPlan:
     seed: int | None
     regions: tuple[str, ...]
     out: Path
+    config_file: str | None = None
 
 
 def plan(
-    scenario: str, sets, seed: int | None, region: str | None, out: Path, run_scaled: bool
+    scenario: str,
+    sets,
+    seed: int | None,
+    region: str | None,
+    out: Path,
+    run_scaled: bool,
+    config_file: str | None = None,
 ) -> PflPlan:
     """Validate everything before any work (one :class:`ConfigError` for bad input)."""
     from .. import scenarios
@@ -55,10 +62,10 @@ def plan(
         raise ConfigError("--region", region, f"one of {', '.join(REGION_NAMES)}")
     if run_scaled and spec.speed_scaled is None:
         raise ConfigError("--run-scaled", scenario, "a scenario with a time scale")
-    config = build_config(scenario, None, list(sets), seed)
+    config = build_config(scenario, config_file, list(sets), seed)
     check_out_folder(out)
     regions = (region,) if region else REGION_NAMES
-    return PflPlan(scenario, config, tuple(sets), seed, regions, out)
+    return PflPlan(scenario, config, tuple(sets), seed, regions, out, config_file)
 
 
 def _result(plan: PflPlan, metrics: dict, out: Path) -> dict:
@@ -115,7 +122,7 @@ def run_scaled(plan: PflPlan, result: dict, progress=None) -> dict:
     keys = spec.speed_scaled(plan.config.scenario, scale)
     sets = [*plan.sets, *(f"scenario.{key}={value!r}" for key, value in keys.items())]
     try:
-        config = build_config(plan.scenario, None, sets, plan.seed)
+        config = build_config(plan.scenario, plan.config_file, sets, plan.seed)
     except ConfigError as err:
         raise ConfigError(
             "--run-scaled", round(scale, 4), f"a slowdown the scenario's keys allow ({err})"
@@ -123,7 +130,9 @@ def run_scaled(plan: PflPlan, result: dict, progress=None) -> dict:
     out = plan.out / "scaled"
     metrics = run_scenario(plan.scenario, config, out, progress, replay=False)
     scaled = _result(
-        PflPlan(plan.scenario, config, tuple(sets), plan.seed, plan.regions, out), metrics, out
+        PflPlan(plan.scenario, config, tuple(sets), plan.seed, plan.regions, out, plan.config_file),
+        metrics,
+        out,
     )
     scaled.update({"ran": True, "applied_speed_scale": scale, "keys": keys})
     result["scaled"] = scaled

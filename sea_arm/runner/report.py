@@ -215,6 +215,15 @@ def write_report(
         if not single:
             parts.append(f"<h2>{html.escape(title)}</h2>")
             parts.append(_verdict_html(verdict, None))
+        made = metrics.get("provenance")
+        if isinstance(made, dict):
+            v, e = made.get("versions", {}), lambda x: html.escape(str(x))
+            parts.append(
+                f"<p class=provenance>made by sea-arm {e(made.get('sea_arm'))}: "
+                f"<code>{e(made.get('command'))}</code> (Python {e(v.get('python'))}, pybullet "
+                f"{e(v.get('pybullet'))}, pin {e(v.get('pin'))}; "
+                f"{e(made.get('machine', {}).get('cpu'))})</p>"
+            )
         parts.append(_joint_table(verdict))
         parts.append(_run_table(metrics))
         for image in sorted(run.glob("*.png")):

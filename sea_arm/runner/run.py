@@ -36,6 +36,9 @@ def build_config(
     ``seed``, in that order. Raises :class:`~sea_arm.errors.ConfigError` on any bad key."""
     scenario = scenarios.get(scenario_name)
     user: list[dict] = []
+    from ..io import provenance
+
+    provenance.CONFIG_FILES[:] = [str(config_file)] if config_file is not None else []
     if config_file is not None:
         user.append(load_toml(config_file))
     user.extend(parse_set(item) for item in sets)
@@ -137,13 +140,18 @@ def run_scenario(
 def _run_into(scenario, scenario_name: str, config: Config, stage: Path, progress, replay, report,
               title: str):  # fmt: skip
     """The run itself, writing into ``stage`` (a fresh folder that becomes ``title``)."""
+    from ..io.provenance import provenance, read_files, toml_comment
+
+    made = provenance(read_files(config))
     (stage / "config.toml").write_text(
         f"# sea-arm run {scenario_name}: fully resolved configuration; every key can be given\n"
-        f"# back with --set dotted.key=value. Units are in the key names.\n" + dump_toml(config)
+        f"# back with --set dotted.key=value. Units are in the key names.\n"
+        + toml_comment(made)
+        + dump_toml(config)
     )
     started = time.perf_counter()
     result = scenario.run(config, progress)
-    metrics = {"scenario": scenario_name, **result.metrics}
+    metrics = {"scenario": scenario_name, **result.metrics, "provenance": made}
     metrics["wall_time_s"] = round(time.perf_counter() - started, 3)
     (stage / "metrics.json").write_text(json.dumps(_jsonable(metrics), indent=2) + "\n")
     if result.log:

@@ -213,15 +213,21 @@ def _hazards(evidence: dict) -> list[dict]:
     })  # fmt: skip
     # 2. quasi-static clamping and pinching
     fold = clamp["elbow_fold"]["metrics"]["clamp"]
+    press = clamp["palm_press"]["metrics"]["clamp"]
     out.append({
-        "id": "H2", "hazard": "quasi-static clamping and pinching (a forearm in the elbow's fold)",
+        "id": "H2", "hazard": "quasi-static clamping and pinching (a forearm in the elbow's fold; "
+                              "a hand pressed by the palm on a table)",
         "limit": f"ISO/TS 15066 quasi-static: {fold['quasi_static_limit_n']:.0f} N "
-                 f"({fold['region'].replace('_', ' ')}), its areas' pressure limits",
+                 f"({fold['region'].replace('_', ' ')}), {press['quasi_static_limit_n']:.0f} N "
+                 f"({press['region']}), their areas' pressure limits",
         "evidence": [f"{fold['joint']} closing at {fold['lever_m'] * 100:.0f} cm: peak "
                      f"{fold['peak_force_n']:.1f} N, held {fold['held_force_n']:.1f} N "
                      f"(closed forms: cap {fold['closed_form_force_n']['servo_cap']:.1f} N, "
-                     f"threshold {fold['closed_form_force_n']['threshold'] or math.nan:.1f} N)"],
-        "verdict": "PASS" if fold["pass"] else "FAIL",
+                     f"threshold {fold['closed_form_force_n']['threshold'] or math.nan:.1f} N)",
+                     f"the palm pressing a hand ({press['lever_m'] * 100:.0f} cm from the "
+                     f"{press['joint']}'s axis): peak {press['peak_force_n']:.1f} N, held "
+                     f"{press['held_force_n']:.1f} N"],
+        "verdict": "PASS" if fold["pass"] and press["pass"] else "FAIL",
     })  # fmt: skip
     hand = clamp["hand_in_elbow"]["metrics"]["clamp"]
     out.append({
@@ -291,12 +297,13 @@ def run(plan: Plan, say=print) -> dict:
         for name in plan.scenarios:
             say(f"safety-case: {name}")
             evidence["scenarios"][name] = _run(name, sets, runs / name)
-        say("safety-case: the elbow fold, three ways")
+        say("safety-case: the elbow fold, four ways")
         folds = {
             "elbow_fold": [],
             "hand_in_elbow": ["scenario.region=hand", f"scenario.lever_m={HAND_LEVER_M}",
                               "scenario.overdrive_deg=45"],
             "fault_at_cap": ["controller.mode=sea-pid"],
+            "palm_press": ["scenario.contact=palm", "scenario.region=hand"],
         }  # fmt: skip
         for key, extra in folds.items():
             evidence["clamping"][key] = _run("elbow-fold", sets + extra, runs / key)

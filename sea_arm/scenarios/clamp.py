@@ -21,6 +21,12 @@ direction :math:`s = \pm 1`):
   :math:`\tau_0`: :math:`F \approx \tau_0/\ell`, as it yields and returns;
 - the deflection guard and the spring's stop, as they act.
 
+With ``contact = "palm"`` the body part is pressed by the robot's palm instead (a hand pressed
+between the palm and a table, or against the person's own torso): the lever is the palm's
+distance from the joint's axis where it meets the body, the pressure the hand link's surfaces'.
+The reaction is a torque about the closing joint only (the joints the servos hold do not feel it;
+they hold their angles).
+
 The run's metrics give the contact force (peak, and its median over the hold's last second), the
 time it is held above the region's quasi-static limit, both closed forms, and the pressure of the
 closing link's sharpest surface on each of the region's areas (:mod:`sea_arm.safety.pfl.contact`).
@@ -53,6 +59,7 @@ class ClampParams:
     joint: str = ""  # the SEA that closes ("": the one nearest the hand)
     region: str = "lower_arm"  # the person's body part caught in the fold
     lever_m: float = 0.08  # from the joint's axis to the contact on the closing link [m]
+    contact: str = "lever"  # lever: on the closing link at lever_m; palm: the robot's palm
     closing_sign: int = 0  # +1 / -1: the joint's closing direction (0: toward its farther limit)
     start_deg: float = 0.0  # the joint's angle before it closes
     approach_deg: float = 10.0  # closing before the body is met
@@ -63,6 +70,7 @@ class ClampParams:
     def __post_init__(self):
         _check(self.region in REGIONS, "region", self.region, f"one of {', '.join(REGIONS)}")
         _check(0 < self.lever_m <= 2.0, "lever_m", self.lever_m, "in (0, 2] m")
+        _check(self.contact in ("lever", "palm"), "contact", self.contact, "lever or palm")
         _check(self.closing_sign in (-1, 0, 1), "closing_sign", self.closing_sign, "-1, 0 or 1")
         _check(0 < self.approach_deg <= 90, "approach_deg", self.approach_deg, "in (0, 90] deg")
         _check(0 < self.overdrive_deg <= 90, "overdrive_deg", self.overdrive_deg, "in (0, 90] deg")
@@ -131,6 +139,41 @@ def _closing_links(sim: Simulation, sea) -> list[set[str]]:
     ]
 
 
+def _palm_lever(sim: Simulation, sea, pose: dict[str, float]) -> float:
+    """The palm's distance from the SEA's axis at ``pose`` [m] (the lever a force pressing the
+    palm on a plane has about that joint)."""
+    import pinocchio as pin
+
+    model = sim.model
+    q = model.q_from_dict(sim.robot.equilibrium(pose))
+    palm = model.frame_position(q, model.hand_frame)
+    pin.computeJointJacobians(model.model, model.data, q)
+    joint = model.model.getJointId(sea.spring)
+    column = pin.getJointJacobian(model.model, model.data, joint, pin.LOCAL_WORLD_ALIGNED)
+    axis = np.asarray(column)[3:, model.v_index[sea.spring]]
+    axis = axis / np.linalg.norm(axis)
+    arm = palm - model.data.oMi[joint].translation
+    return float(np.linalg.norm(arm - (arm @ axis) * axis))
+
+
+def _hand_links(sim: Simulation) -> list[str]:
+    """The links from the palm's frame up its chain, nearest first (the palm's own link may
+    have no shape: its first with one presses)."""
+    import pinocchio as pin
+
+    model = sim.model.model
+    index = model.getFrameId(sim.model.hand_frame)
+    out = []
+    while 0 < index < len(model.frames):
+        frame = model.frames[index]
+        if frame.type == pin.FrameType.BODY:
+            out.append(frame.name)
+        if frame.parentFrame == index:
+            break
+        index = frame.parentFrame
+    return out
+
+
 def _ancestors(model, joint: int) -> set[int]:
     out = set()
     while joint > 0:
@@ -151,13 +194,15 @@ def run(config: Config, progress=None) -> ScenarioResult:
         goal = contact + sign * math.radians(p.overdrive_deg)
         close_s = math.radians(p.approach_deg + p.overdrive_deg) / math.radians(p.close_speed_deg_s)
         pose = {**dict.fromkeys(held, 0.0), sea.name: start}
+        contact_pose = {**pose, sea.name: contact}
+        lever = p.lever_m if p.contact == "lever" else _palm_lever(sim, sea, contact_pose)
         sim.reset(pose)
         damping = (
             2.0
             * TISSUE_DAMPING_RATIO
             * math.sqrt(body.spring_constant_n_per_m * body.effective_mass_kg)
         )
-        tissue = TissueContact(sim, sea, sign, contact, p.lever_m, body.spring_constant_n_per_m,
+        tissue = TissueContact(sim, sea, sign, contact, lever, body.spring_constant_n_per_m,
                                damping)  # fmt: skip
         sim.loads.append(tissue)
         t_hold, t_back = close_s, close_s + p.hold_s
@@ -182,7 +227,9 @@ def run(config: Config, progress=None) -> ScenarioResult:
         cap = servo.max_torque_nm
         tau0 = config.springs[sea.name].tau0_nm if sea.name in config.springs else math.nan
         edge = sim.description.edge_radius_m or EDGE_RADIUS_M
-        for links in _closing_links(sim, sea):
+        hand = [{name} for name in _hand_links(sim)] if p.contact == "palm" else []
+        where = hand + _closing_links(sim, sea)
+        for links in where:
             surfaces = link_surfaces(sim.model.urdf_path, links, edge)
             if surfaces:
                 break
@@ -199,12 +246,13 @@ def run(config: Config, progress=None) -> ScenarioResult:
     held_force = float(np.median(force[late])) if late.any() else 0.0
     peak = float(force.max()) if len(force) else 0.0
     near = [s for v in surfaces.values() for s in v]
-    pressures = [pressure_check(peak, near, a, transient=False) for a in areas_of(p.region)]
-    pressures = pressures if near else []
+    pressures = [pressure_check(peak, near, a, transient=False) for a in areas_of(p.region)
+                 if near]  # fmt: skip
     clamp = {
         "joint": sea.name,
         "region": p.region,
-        "lever_m": p.lever_m,
+        "lever_m": lever,
+        "contact": p.contact,
         "closing_sign": int(sign),
         "peak_force_n": peak,
         "held_force_n": held_force,
@@ -212,8 +260,8 @@ def run(config: Config, progress=None) -> ScenarioResult:
         "quasi_static_limit_n": limit,
         "time_above_limit_s": float(np.count_nonzero(force > limit) * dt),
         "closed_form_force_n": {
-            "servo_cap": (cap - sign * gravity) / p.lever_m,
-            "threshold": tau0 / p.lever_m if math.isfinite(tau0) else None,
+            "servo_cap": (cap - sign * gravity) / lever,
+            "threshold": tau0 / lever if math.isfinite(tau0) else None,
         },
         "servo_cap_nm": cap,
         "gravity_nm": gravity,

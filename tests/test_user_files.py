@@ -1,0 +1,75 @@
+"""A results folder is sea-arm's and only sea-arm's: a file someone else put there is never
+deleted (the run is refused, naming it), a killed run's staging folder is removed by the next
+run into the same --out (and only that), and files honour the umask."""
+
+from __future__ import annotations
+
+import os
+import stat
+import subprocess
+import sys
+
+from sea_arm.cli import main
+
+
+def test_a_foreign_file_in_a_results_folder_is_never_deleted(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "bench-stiffness", "--no-replay", "--quiet", "--out", str(out)]) == 0
+    assert main(["run", "bench-stiffness", "--no-replay", "--quiet", "--out", str(out)]) == 0
+    (out / "notes.txt").write_text("my notes")
+    capsys.readouterr()
+    assert main(["run", "bench-stiffness", "--no-replay", "--quiet", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "notes.txt" in err and err.count("\n") == 1
+    assert (out / "notes.txt").read_text() == "my notes"
+    # what sea-arm adds later to its own folder (a report) is its own
+    (out / "notes.txt").unlink()
+    assert main(["report", str(out)]) == 0
+    assert main(["run", "bench-stiffness", "--no-replay", "--quiet", "--out", str(out)]) == 0
+
+
+def test_a_killed_runs_staging_folder_goes_with_the_next_run_and_only_it(tmp_path):
+    out = tmp_path / "run"
+    dead = tmp_path / ".run.new-dead1"
+    dead.mkdir()
+    (dead / ".sea-arm").write_text("sea-arm results\npid 999999999\n")
+    (dead / "metrics.json").write_text("{}")
+    other = tmp_path / ".run.new-notours"  # no marker: not ours, left alone
+    other.mkdir()
+    assert main(["run", "bench-stiffness", "--no-replay", "--quiet", "--out", str(out)]) == 0
+    assert not dead.exists() and other.exists()
+
+
+def _modes(root):
+    bad = []
+    for folder, dirs, files in os.walk(root):
+        for name in dirs:
+            mode = stat.S_IMODE(os.stat(os.path.join(folder, name)).st_mode)
+            if mode != 0o755:
+                bad.append((os.path.join(folder, name), oct(mode)))
+        for name in files:
+            mode = stat.S_IMODE(os.stat(os.path.join(folder, name)).st_mode)
+            if mode != 0o644:
+                bad.append((os.path.join(folder, name), oct(mode)))
+    return bad
+
+
+def test_files_honour_the_umask(tmp_path):
+    import pybullet_data
+
+    kuka = os.path.join(pybullet_data.getDataPath(), "kuka_iiwa", "model.urdf")
+    script = (
+        "import os, sys; os.umask(0o022); from sea_arm.cli import main; "
+        "sys.exit(max(main(['run', 'bench-stiffness', '--quiet', '--out', "
+        f"{str(tmp_path / 'r')!r}]),"
+        f" main(['campaign', 'handshake', '--samples', '1', '--workers', '1', '--quiet', "
+        f"'--out', {str(tmp_path / 'c')!r}]), main(['report', {str(tmp_path / 'c')!r}]),"
+        f" main(['seaify', {kuka!r}, '--joint', 'lbr_iiwa_joint_6', '--out', "
+        f"{str(tmp_path / 's' / 'kuka_sea.urdf')!r}])))"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                          timeout=600)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    for name in ("r", "c", "s"):
+        assert os.listdir(tmp_path / name)
+    assert _modes(tmp_path) == []
