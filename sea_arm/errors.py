@@ -69,3 +69,8 @@ class ModelCheckWarning(SeaArmWarning):
     """The URDF's model is not what both engines will simulate: a link without ``<inertial>``
     (PyBullet and Pinocchio assume different masses), or PyBullet's mass or inertia of a link
     differing from the file's (:mod:`sea_arm.model.checks`)."""
+
+
+class OutputError(SeaArmError):
+    """A result could not be written (a full disk, a quota): the run fails whole and the
+    previous results are left as they were (exit status 74)."""

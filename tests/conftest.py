@@ -2,11 +2,19 @@
 
 from __future__ import annotations
 
+import signal as _signal
+
 import pybullet as pb
 import pytest
 
 from sea_arm.config import default_config
 from sea_arm.model import ROBOTS, RobotModel
+
+# A background `make test &` (or nohup) starts with SIGINT ignored, and children inherit an
+# ignored signal: the suite's Ctrl-C tests send SIGINT to the commands they start, so the suite
+# gives SIGINT back a handler (a child's exec then resets it to the default).
+if _signal.getsignal(_signal.SIGINT) == _signal.SIG_IGN:
+    _signal.signal(_signal.SIGINT, _signal.default_int_handler)
 
 
 @pytest.fixture(params=sorted(ROBOTS))

@@ -172,7 +172,7 @@ def test_failing_runs_come_first_in_the_summary_and_the_printout(tmp_path, capsy
     argv = ["campaign", "handshake", "--samples", "6", "--seed", "2", "--workers", "1",
             "--set", "controller.mode=rigid", "--set", "population.tug_magnitude_n=[8, 12]",
             "--out", str(tmp_path / "c"), "--quiet"]  # fmt: skip
-    assert main(argv) == 0
+    assert main(argv) == 1  # done, and some samples failed: a CI can gate on it
     out = capsys.readouterr().out
     summary = json.loads((tmp_path / "c" / "summary.json").read_text())
     rows = read_rows(tmp_path / "c" / "rows.jsonl")

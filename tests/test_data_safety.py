@@ -263,14 +263,17 @@ def test_a_new_run_replaces_the_old_one_whole_and_a_planted_link_is_not_followed
     victim.write_text("precious")
     (earlier_run / "config.toml").unlink()
     (earlier_run / "config.toml").symlink_to(victim)
-    (earlier_run / "stale_figure.png").write_bytes(b"from an earlier scenario")
-    done = subprocess.run(_cli("run", "arm-hold", "--out", str(earlier_run), "--quiet",
-                               "--no-replay"), capture_output=True, text=True,
-                          timeout=300)  # fmt: skip
+    # a file sea-arm did not write there: the run is refused, naming it, and it stays
+    (earlier_run / "stale_figure.png").write_bytes(b"from somewhere else")
+    command = _cli("run", "arm-hold", "--out", str(earlier_run), "--quiet", "--no-replay")
+    done = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2 and "stale_figure.png" in done.stderr, done.stderr
+    assert (earlier_run / "stale_figure.png").read_bytes() == b"from somewhere else"
+    (earlier_run / "stale_figure.png").unlink()
+    done = subprocess.run(command, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert victim.read_text() == "precious"
     assert not (earlier_run / "config.toml").is_symlink()
-    assert not (earlier_run / "stale_figure.png").exists()
     assert json.loads((earlier_run / "metrics.json").read_text())["scenario"] == "arm-hold"
 
 

@@ -40,3 +40,22 @@ def test_refused_input_exits_2(tmp_path, capsys):
     assert main(["run", "handshake", "--set", "controller.mode=nope", "--out",
                  str(tmp_path / "x")]) == 2  # fmt: skip
     assert "controller.mode" in capsys.readouterr().err
+
+
+def test_a_ctrl_c_while_the_engines_load_exits_130_quietly():
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    entry = os.path.join(os.path.dirname(sys.executable), "sea-arm")
+    if not os.path.exists(entry):
+        pytest.skip("the sea-arm entry point is not installed beside this interpreter")
+    process = subprocess.Popen([entry, "keys"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True)  # fmt: skip
+    time.sleep(0.3)  # Python is up, the package (PyBullet, Pinocchio) is still loading
+    process.send_signal(signal.SIGINT)
+    out, err = process.communicate(timeout=60)
+    assert process.returncode == 130, (process.returncode, err)
+    assert "Traceback" not in err and err.strip() == "interrupted"

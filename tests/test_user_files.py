@@ -67,9 +67,34 @@ def test_files_honour_the_umask(tmp_path):
         f" main(['seaify', {kuka!r}, '--joint', 'lbr_iiwa_joint_6', '--out', "
         f"{str(tmp_path / 's' / 'kuka_sea.urdf')!r}])))"
     )
+    (tmp_path / "s").mkdir()
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                           timeout=600)  # fmt: skip
     assert done.returncode == 0, done.stderr
     for name in ("r", "c", "s"):
         assert os.listdir(tmp_path / name)
     assert _modes(tmp_path) == []
+
+
+def test_a_full_disk_during_a_run_leaves_the_previous_results_and_fails(tmp_path, monkeypatch,
+                                                                        capsys):  # fmt: skip
+    import errno
+
+    from sea_arm.viz import scene
+
+    out = tmp_path / "run"
+    assert main(["run", "bench-stiffness", "--quiet", "--out", str(out)]) == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+
+    def full(self, path):
+        with open(path, "w") as handle:
+            handle.write("<html>half a pag")  # what a full disk leaves
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(scene.RunScene, "write_replay", full)
+    capsys.readouterr()
+    assert main(["run", "bench-stiffness", "--quiet", "--out", str(out)]) == 74
+    err = capsys.readouterr().err
+    assert "No space left on device" in err and err.count("\n") == 1
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
+    assert not list(tmp_path.glob(".run.new-*"))

@@ -13,7 +13,16 @@ from ..errors import ConfigError, SeaArmError
 from ..io.outputs import refuse_link, write_atomic
 
 # what a campaign writes in its folder (anything else there is someone else's)
-CAMPAIGN_FILES = {"campaign.json", "rows.jsonl", "summary.json", "envelope.png", "worst", ".lock"}
+CAMPAIGN_FILES = {
+    "campaign.json",
+    "rows.jsonl",
+    "summary.json",
+    "envelope.png",
+    "worst",
+    ".lock",
+    "report.html",
+    "rows.rejected.jsonl",
+}
 
 
 def _valid_row(row, samples: int | None = None) -> bool:

@@ -38,6 +38,11 @@ def summarise(rows: dict[int, dict], scenario, sets, out: Path, seed, samples) -
             if caps.get(joint):
                 entry["peak_servo_load"] = max(entry["peak_servo_load"], torque / caps[joint])
             entry["overloads"] += bool(m["servo_overload"].get(joint))
+            at_cap = (m.get("servo_at_cap_s") or {}).get(joint, 0.0)
+            entry["longest_at_cap_ms"] = max(entry.get("longest_at_cap_ms", 0.0), 1e3 * at_cap)
+            entry["cap_touches"] = entry.get("cap_touches", 0) + bool(
+                at_cap > 0 and not m["servo_overload"].get(joint)
+            )
         for joint, deflection in m["peak_spring_deflection_deg"].items():
             entry = by_joint.setdefault(joint, {"peak_servo_load": 0.0, "overloads": 0})
             design = designs.get(joint)

@@ -16,7 +16,7 @@ import sys
 import threading
 
 from .. import scenarios
-from ..errors import SeaArmError
+from ..errors import OutputError, SeaArmError
 from . import (
     bench,
     campaign,
@@ -102,6 +102,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with _warning_lines():  # sea-arm's warnings as one line each, whatever the command
             return args.func(args)
+    except OutputError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 74
     except SeaArmError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

@@ -66,6 +66,10 @@ def cmd_campaign(args) -> int:
     for joint, entry in summary.get("by_joint", {}).items():
         text = (f"  {joint:16s} servo load up to {entry['peak_servo_load']:.2f}, "
                 f"{entry['overloads']} overloads")  # fmt: skip
+        if entry.get("cap_touches"):
+            text += (f" ({entry['cap_touches']} touched the cap, the longest for "
+                     f"{entry['longest_at_cap_ms']:.0f} ms: an overload is 20 ms or "
+                     "more)")  # fmt: skip
         if "peak_deflection_deg" in entry:
             peak, design = entry["peak_deflection_deg"], entry["design_deflection_deg"]
             text += f"; deflection up to {peak:.1f}/{design:g} deg, {entry['past_design']} past it"

@@ -23,6 +23,11 @@ def _hw_options(args):
         if not 0 <= value <= (252 if key == "--servo-id" else 4095):
             raise ConfigError(key, value, "0-252" if key == "--servo-id" else "0-4095")
     _positive("--latency-timer-ms", args.latency_timer_ms, 1000.0)
+    counts = args.encoder_counts
+    if counts is not None and not 16 <= counts <= 1 << 24:
+        raise ConfigError("--encoder-counts", counts, "encoder counts per revolution, an "
+                          "integer in 16..16777216 (a negative count reads the spring "
+                          "inverted)")  # fmt: skip
     run_only = {}
     if hasattr(args, "no_watchdog"):  # hw run
         run_only = {"watchdog": not args.no_watchdog, "move_s": args.move_s,

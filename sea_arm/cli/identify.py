@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from pathlib import Path
 
 from ..errors import ConfigError
@@ -46,6 +47,11 @@ def cmd_identify(args) -> int:
     out = Path(args.out) if args.out else DEFAULT_RUNS / f"identify-{Path(args.log).stem}"
     check_out_folder(out, inputs=[args.log])
     ident = identify(recording, args.seed, args.replicates)
+    if not plain(to_json(ident))["identified"]:  # nothing a --config could use: write nothing
+        print(f"identified nothing from {recording.source}; nothing written:", file=sys.stderr)
+        for why in ident.missing:
+            print(f"  not identified: {why}", file=sys.stderr)
+        return 1
     with staged_folder(out) as stage:
         files = write(ident, stage)
     summary = plain(to_json(ident))

@@ -1,5 +1,5 @@
 """``sea-arm safety-case ROBOT --out DIR``: an ISO 13482-style safety case
-(:mod:`sea_arm.runner.safety_case`)."""
+(:mod:`sea_arm.safetycase.case`)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from .common import _out_arg
 
 
 def cmd_safety_case(args) -> int:
-    from ..runner import safety_case as command
+    from ..safetycase import case as command
 
     plan = command.plan(args.robot, args.scenarios, args.samples, Path(args.out),
                         args.recording, args.set or [])  # fmt: skip
@@ -26,7 +26,7 @@ def cmd_safety_case(args) -> int:
 
 
 def add_parser(sub, names: list[str]) -> None:
-    from ..runner.safety_case import CAMPAIGN_SAMPLES, SCENARIOS
+    from ..safetycase.case import CAMPAIGN_SAMPLES, SCENARIOS
 
     case = sub.add_parser(
         "safety-case",

@@ -84,6 +84,16 @@ def _check_design_options(args) -> None:
     if not (all(map(math.isfinite, args.coil_mm)) and 0 < first <= last and step > 0):
         raise ConfigError("--coil-mm", " ".join(f"{v:g}" for v in args.coil_mm),
                           "MIN MAX STEP in mm with 0 < MIN <= MAX and STEP > 0")  # fmt: skip
+    from ..design.geometry import SpringGeometry
+
+    fields = SpringGeometry.__dataclass_fields__
+    hub_mm, ring_mm = (1e3 * fields[k].default for k in ("hub_rim_m", "ring_rim_m"))
+    largest = args.od_mm - 2 * (hub_mm + ring_mm) - 4 * first
+    if args.id_mm > largest:  # no design of the sweep fits: say so now, not after sweeping
+        raise ConfigError("--id-mm", args.id_mm, f"at most {largest:g} mm with --od-mm "
+                          f"{args.od_mm:g}: the hub and ring rims ({hub_mm:g} + {ring_mm:g} "
+                          f"mm) and two coils of {first:g} mm must fit between the "
+                          "diameters")  # fmt: skip
     count = (high - low + 1) * (int(round((last - first) / step)) + 1)
     if count > 2000:
         raise ConfigError("--coil-mm", " ".join(f"{v:g}" for v in args.coil_mm),

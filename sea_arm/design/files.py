@@ -43,12 +43,37 @@ def read_design(path: str | Path, key: str = "design") -> dict:
     if not isinstance(result, dict) or "geometry" not in data:
         raise DesignError(f"{key}={str(path)!r}: expected [geometry] and [result] tables, as "
                           "`sea-arm spring design` writes")  # fmt: skip
-    for field in ("ks_nm_per_deg", "inertia_kg_m2", "mass_kg"):
+    # a spring's own numbers: a hand-sized part (bounds far past any printed spring)
+    for field, high in (("ks_nm_per_deg", 100.0), ("inertia_kg_m2", 0.1), ("mass_kg", 10.0)):
         value = result.get(field)
-        if not isinstance(value, (int, float)) or isinstance(value, bool) or not value > 0:
+        if (not isinstance(value, (int, float)) or isinstance(value, bool)
+                or not 0 < value <= high):  # fmt: skip
             raise DesignError(
-                f"{key}={str(path)!r}: result.{field}={value!r}, expected a number > 0"
+                f"{key}={str(path)!r}: result.{field}={value!r}, expected a number in (0, {high:g}]"
             )
+    from .geometry import SpringGeometry
+
+    geometry = data["geometry"]
+    if not isinstance(geometry, dict):
+        raise DesignError(f"{key}={str(path)!r}: [geometry] must be a table")
+    try:
+        SpringGeometry.from_file_dict(geometry, "geometry")
+    except DesignError as err:
+        raise DesignError(f"{key}={str(path)!r}: {err}") from None
+    if result.get("stress_ok") is False:
+        import warnings
+
+        from ..errors import SizingWarning
+
+        stress = result.get("peak_von_mises_mpa")
+        warnings.warn(
+            f"{key}={str(path)}: this design's stress is over its material's allowable "
+            + (f"({stress:g} MPa) " if isinstance(stress, (int, float)) else "")
+            + "(result.stress_ok = false): the simulated spring may break before it deflects "
+            "this far",
+            SizingWarning,
+            stacklevel=2,
+        )
     return data
 
 

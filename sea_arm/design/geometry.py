@@ -326,6 +326,10 @@ class SpringGeometry:
                     raise DesignError(f"{where}.{key}={value!r}: an integer")
             elif not isinstance(value, (int, float)) or isinstance(value, bool):
                 raise DesignError(f"{where}.{key}={value!r}: a number")
+            elif not math.isfinite(value) or (value < 0 if key in HOLE_KEYS else (
+                    value <= 0 and key != "sweep_angle_deg")):  # fmt: skip
+                need = ">= 0" if key in HOLE_KEYS else "> 0"
+                raise DesignError(f"{where}.{key}={value!r}: a finite number {need}")
         missing = [key for key in keys if key not in data and key not in (*HOLE_KEYS, "mount")]
         if missing:
             raise DesignError(f"{where}: missing {', '.join(missing)} (every key of the table, "

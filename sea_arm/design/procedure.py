@@ -51,6 +51,14 @@ def material_from_file(data: dict) -> Material:
             raise DesignError(f"material.{key}={value!r}: unknown key; expected one of "
                               f"{', '.join(known)}")  # fmt: skip
     get = {**known, **data}
+    bounds = {"youngs_modulus_mpa": (0.0, 1e6), "poisson_ratio": (0.0, 0.5),
+              "density_kg_per_m3": (0.0, 1e5), "effective_modulus_factor": (0.0, 10.0),
+              "yield_stress_mpa": (0.0, 1e4), "safety_factor": (0.0, 100.0)}  # fmt: skip
+    for key, (low, high) in bounds.items():
+        value = get[key]
+        if (isinstance(value, bool) or not isinstance(value, (int, float))
+                or not math.isfinite(value) or not low < value <= high):  # fmt: skip
+            raise DesignError(f"material.{key}={value!r}: a number in ({low:g}, {high:g}]")
     return Material(
         name=str(get["name"]),
         youngs_modulus_pa=float(get["youngs_modulus_mpa"]) * 1e6,

@@ -10,8 +10,9 @@ r"""The gear train and the bus from a bench recording: latency, friction and bac
   motor torque :math:`k_h e - (\tau_{stall}/\omega_0)\,\omega` (holding stiffness
   :math:`k_h` from the holds, the datasheet's torque-speed line, :math:`e` the goal a latency
   earlier minus the reading, the goal being the staircase of written goals the servo follows,
-  half a hold behind the line through them as the servo's loop samples it) balances the gear train's friction and the load through the
-  spring (at a steady speed, the hung torque :math:`\tau_L`),
+  half a hold behind the line through them as the servo's loop samples it) balances the gear
+  train's friction and the load through the spring (at a steady speed, the hung torque
+  :math:`\tau_L`),
   :math:`F(\omega) = k_h e - (\tau_{stall}/\omega_0)\omega + \tau_L`. Each ramp's mean
   gives one :math:`(\omega, F)`; Coulomb and viscous friction are the least-squares line
   :math:`F = T_c\,\mathrm{sign}\,\omega + b\,\omega` (scipy.optimize.least_squares), with

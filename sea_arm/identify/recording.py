@@ -108,10 +108,17 @@ def read_csv(
 ) -> Recording:
     """A CSV recording in the documented format (degrees, seconds, N m or grams)."""
     path = Path(path)
+    if path.suffix == ".npz":
+        raise ConfigError("LOG", str(path), "a run folder (the folder that holds log.npz and "
+                          f"config.toml: {path.parent}) or a CSV text file")  # fmt: skip
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as err:
         raise ConfigError("LOG", str(path), f"a readable CSV file ({err.strerror})") from None
+    except UnicodeDecodeError:
+        raise ConfigError(
+            "LOG", str(path), "a CSV text file (this one is binary), or a run folder"
+        ) from None
     rows = [
         line for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")
     ]
@@ -137,7 +144,13 @@ def read_csv(
     if "applied_torque_nm" in columns:
         torque = np.array(columns["applied_torque_nm"])
     elif "mass_g" in columns:
-        torque = np.array(columns["mass_g"]) / 1000.0 * G_M_PER_S2 * lever_m
+        masses = np.array(columns["mass_g"])
+        bad = np.flatnonzero(~(masses >= 0.0))
+        if len(bad):
+            raise ConfigError(f"LOG row {bad[0] + 2} column mass_g", masses[bad[0]],
+                              "grams hung, >= 0 (a load the other way: an applied_torque_nm "
+                              "column, signed)")  # fmt: skip
+        torque = masses / 1000.0 * G_M_PER_S2 * lever_m
     rad = math.pi / 180.0
     t, goal, servo, spring, torque = _checked(
         str(path),

@@ -182,15 +182,16 @@ def staged_folder(out: Path, key: str = "--out") -> Iterator[Path]:
         raise ConfigError(key, str(out), f"a folder that can be written ({err.strerror})") from None
     try:
         (stage / MARKER).write_text(
-            "sea-arm results: the next run into this folder replaces it whole\n"
-            f"pid {os.getpid()}\n"
+            f"sea-arm results: the next run into this folder replaces it whole\npid {os.getpid()}\n"
         )
         yield stage
         # what this run wrote: the next run replaces these, and refuses to delete anything else
         names = sorted(n for n in os.listdir(stage) if n != MARKER)
         (stage / MARKER).write_text(
             "sea-arm results: the next run into this folder replaces what it lists\n"
-            + WRITTEN_HEADER + "\n" + "".join(f"{n}\n" for n in names)
+            + WRITTEN_HEADER
+            + "\n"
+            + "".join(f"{n}\n" for n in names)
         )
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)

@@ -79,7 +79,9 @@ def toml_comment(record: dict) -> str:
         f"{record['machine']['platform']}",
     ]
     lines += [f"config file {f['path']} sha256 {f['sha256']}" for f in record["config_files"]]
-    return "".join(f"# {line}\n" for line in lines)
+    # a newline in an argument or a path must not end the comment (the TOML would break)
+    return "".join("# " + line.replace("\r", "\\r").replace("\n", "\\n") + "\n"
+                   for line in lines)  # fmt: skip
 
 
 def read_files(config) -> list[str]:

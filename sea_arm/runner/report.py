@@ -244,3 +244,85 @@ def write_report(
     parts.append("</body></html>\n")
     write_atomic(out, "\n".join(parts))
     return out
+
+
+def is_campaign(folder: Path) -> bool:
+    return (folder / "campaign.json").is_file() and (folder / "summary.json").is_file()
+
+
+def write_campaign_report(folder: str | Path, out: str | Path | None = None) -> Path:
+    """The report of a campaign folder: its counts, pass rates, PFL per body region, extremes
+    per joint, worst cases (each with its replay command) and envelope figure, from its
+    ``summary.json`` only."""
+    folder = Path(folder)
+    refuse_link(folder, "report")
+    try:
+        summary = json.loads(read_inside(folder / "summary.json", folder))
+    except json.JSONDecodeError as err:
+        raise ConfigError("report", str(folder / "summary.json"), f"valid JSON ({err})") from None
+    out = Path(out) if out is not None else folder / "report.html"
+    refuse_link(out, "report")
+    _check_report_path(out)
+    e = lambda x: html.escape(str(x))  # noqa: E731
+    safe = summary.get("safe", 0) == summary.get("rows") and not summary.get("errors")
+    parts = [
+        f"<!DOCTYPE html><html><head><meta charset=utf-8><title>sea-arm campaign: "
+        f"{e(folder.name)}</title><style>{STYLE}</style></head><body>",
+        f"<h1>sea-arm campaign: {e(folder.name)}</h1>",
+        f'<div id="verdict" class="{"ok" if safe else "bad"}">{e(summary.get("safe"))} of '
+        f"{e(summary.get('rows'))} people safe, {e(summary.get('errors'))} errors "
+        f"({e(summary.get('scenario'))}, seed {e(summary.get('seed'))}, fidelity "
+        f"{e(summary.get('fidelity'))})</div>",
+    ]
+    made = summary.get("provenance")
+    if isinstance(made, dict):
+        parts.append(f"<p class=provenance>made by sea-arm {e(made.get('sea_arm'))}: "
+                     f"<code>{e(made.get('command'))}</code></p>")  # fmt: skip
+    rates = "".join(f"<tr><td>{e(k)}</td><td>{'-' if v is None else f'{v:.3f}'}</td></tr>"
+                    for k, v in summary.get("pass_rate", {}).items())  # fmt: skip
+    parts.append(f"<h2>Pass rate per criterion</h2><table>{rates}</table>")
+    pfl = summary.get("pfl")
+    if pfl:
+        rows = "".join(
+            f"<tr><td>{e(r)}</td><td>{v['pass_rate']:.3f}</td>"
+            f"<td>{v.get('min_margin_m_s', float('nan')):+.3f} (#{e(v.get('min_margin_sample'))})"
+            f"</td><td>{v.get('median_margin_m_s', float('nan')):+.3f}</td></tr>"
+            for r, v in pfl["by_region"].items()
+        )
+        parts.append("<h2>Power and force limiting per body region</h2><table><tr><th>region"
+                     "</th><th>pass rate</th><th>smallest margin [m/s]</th><th>median</th></tr>"
+                     f"{rows}</table>")  # fmt: skip
+    joints = "".join(
+        f"<tr><td>{e(j)}</td><td>{v.get('peak_servo_load', 0):.2f}</td><td>{v.get('overloads')}"
+        f"</td><td>{v.get('cap_touches', 0)} (longest {v.get('longest_at_cap_ms', 0):.0f} ms)</td>"
+        + (
+            f"<td>{v['peak_deflection_deg']:.1f} / {v.get('design_deflection_deg') or '-'}</td>"
+            if "peak_deflection_deg" in v
+            else "<td>- (no spring)</td>"
+        )
+        + "</tr>"
+        for j, v in summary.get("by_joint", {}).items()
+    )
+    parts.append("<h2>By joint</h2><table><tr><th>joint</th><th>peak servo load</th><th>"
+                 "overloads (20 ms or more at the cap)</th><th>touches of the cap</th><th>peak "
+                 f"deflection / design [deg]</th></tr>{joints}</table>")  # fmt: skip
+
+    def margin(case: dict) -> str:
+        return "-" if case["margin"] is None else f"{case['margin']:+.3f}"
+
+    cases = "".join(
+        f"<tr><td>#{c['index']}</td><td>{e(c['kind'])}</td><td>{e(c['criterion'])}</td>"
+        f"<td>{margin(c)}</td><td>{e('; '.join(c['failures']))}</td>"
+        f"<td><code>{e(c['replay'])}</code></td></tr>"
+        for c in summary.get("worst_cases", [])
+    )
+    parts.append("<h2>Worst cases</h2><table><tr><th>sample</th><th>kind</th><th>criterion"
+                 "</th><th>margin</th><th>failures</th><th>replay</th></tr>"
+                 f"{cases}</table>")  # fmt: skip
+    envelope = folder / "envelope.png"
+    if envelope.is_file():
+        data = base64.b64encode(read_inside(envelope, folder)).decode()
+        parts.append(f'<img alt="envelope" src="data:image/png;base64,{data}">')
+    parts.append("</body></html>\n")
+    write_atomic(out, "\n".join(parts))
+    return out

@@ -18,7 +18,7 @@ from .. import scenarios
 from ..config.build import default_config, dump_toml, load_toml, merge, parse_set
 from ..config.keys import check_ranges
 from ..config.schema import Config
-from ..errors import ConfigError
+from ..errors import ConfigError, OutputError
 from ..io.figures import stamp
 from ..io.outputs import staged_folder
 from ..model.description import ROBOTS
@@ -172,7 +172,13 @@ def _run_into(scenario, scenario_name: str, config: Config, stage: Path, progres
                 stage / "replay.html"
             )
             metrics["replay_html_bytes"] = size
-        except Exception as err:  # the results are written: say what failed, keep going
+        except OSError as err:  # a full disk, a quota: the run fails whole, the old results stay
+            raise OutputError(
+                f"replay.html could not be written ({err.strerror or err}); nothing was "
+                "replaced: the previous results in the folder are as they were"
+            ) from None
+        except Exception as err:  # the viewer's own failure: the results stand without it
+            (stage / "replay.html").unlink(missing_ok=True)  # never a half page listed
             warnings.append(f"replay.html not written: {err}")
     if report:
         try:
@@ -182,7 +188,13 @@ def _run_into(scenario, scenario_name: str, config: Config, stage: Path, progres
                 metrics["warnings"] = warnings
             (stage / "metrics.json").write_text(json.dumps(_jsonable(metrics), indent=2) + "\n")
             write_report([stage], titles=[title])
+        except OSError as err:
+            raise OutputError(
+                f"report.html could not be written ({err.strerror or err}); nothing was "
+                "replaced: the previous results in the folder are as they were"
+            ) from None
         except Exception as err:
+            (stage / "report.html").unlink(missing_ok=True)
             warnings.append(f"report.html not written: {err}")
     if warnings:
         metrics["warnings"] = warnings

@@ -72,7 +72,9 @@ def per_joint(metrics: dict, config: dict) -> dict[str, dict]:
             if isinstance(table, dict):
                 for joint, value in table.items():
                     joints.setdefault(joint, {})[key] = value
-    elif "peak_servo_torque_nm" in metrics:  # a bench run: one joint, scalar metrics
+    elif "peak_servo_torque_nm" in metrics or isinstance(
+        metrics.get("peak_spring_deflection_deg"), (int, float)
+    ):  # a bench run: one joint, scalar metrics (on hardware: no torque, the deflection)
         joint = metrics.get("joint") or next(iter(config.get("servos", {"bench": 0})))
         row = {key: metrics[key] for key, _ in JOINT_ROWS if key in metrics}
         if "longest_saturation_s" in metrics:
