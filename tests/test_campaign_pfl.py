@@ -39,6 +39,21 @@ def test_row_margins_are_the_exact_ones_along_the_nominal_run():
         )
 
 
+def test_a_varied_servo_is_judged_along_the_base_arms_nominal_run_within_its_margin():
+    world = campaign_samples.World("handshake", FAST, True)
+    spec = pfl_spec(HANDSHAKE_PFL, world.sim.description)
+    for sample in campaign_samples.draw_samples(2, 0, vary=["friction_scale", "latency_ms"]):
+        config = campaign_samples.sample_config(world.base, sample)
+        metrics, recorder = world._simulate(config, True)
+        row = world._row_pfl(config, sample, recorder, metrics)
+        exact, _ = pfl_metrics(recorder.controller_arrays(), world.sim.model, config, spec,
+                               metrics["peak_contact_force_n"])  # fmt: skip
+        for region in spec.regions:
+            assert row["by_region"][region]["min_margin_m_s"] == pytest.approx(
+                exact["by_region"][region]["min_margin_m_s"], abs=0.01
+            )
+
+
 def test_a_still_instant_is_one_no_point_can_move_at():
     config = build_config("handshake")
     from sea_arm.world.simulation import Simulation
@@ -65,6 +80,9 @@ def test_campaign_rows_and_summary_carry_the_pfl(tmp_path):
         r["metrics"]["pfl"]["by_region"]["hand"]["min_margin_m_s"] for r in rows
     )
     assert summary["pass_rate"]["power and force limiting"] == 1.0
+    by_area = pfl["contact"]["pass_rate_by_area"]  # the grip's pressure on each hand area
+    assert set(by_area) >= {"palm_d", "thenar_eminence", "forefinger_pad_d"}
+    assert all(rate == 1.0 for rate in by_area.values())
     assert any(c["criterion"] == "power and force limiting" for c in summary["worst_cases"])
     # and without: no table, and the manifest says so
     bare = run_campaign("handshake", 2, 0, tmp_path / "bare", workers=1,

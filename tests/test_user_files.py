@@ -98,3 +98,44 @@ def test_a_full_disk_during_a_run_leaves_the_previous_results_and_fails(tmp_path
     assert "No space left on device" in err and err.count("\n") == 1
     assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
     assert not list(tmp_path.glob(".run.new-*"))
+
+
+def test_every_result_names_its_version_and_command_line(tmp_path):
+    import json
+    from importlib.metadata import version
+
+    out = tmp_path / "a run"
+    assert main(["run", "bench-stiffness", "--no-replay", "--quiet", "--out", str(out)]) == 0
+    command = f"sea-arm run bench-stiffness --no-replay --quiet --out '{out}'"
+    head = (out / "config.toml").read_text().split("\nrobot", 1)[0]
+    assert f"# sea-arm {version('sea-arm')}; {command}" in head
+    made = json.loads((out / "metrics.json").read_text())["provenance"]
+    assert made["command"] == command and made["versions"]["pybullet"]
+    assert made["machine"]["cores"] >= 1
+    assert "made by sea-arm" in (out / "report.html").read_text()
+
+
+def test_bad_inputs_a_new_user_tries_are_refused_in_one_line(tmp_path, capsys):
+    csv = tmp_path / "log.csv"
+    csv.write_text("time_s,goal_deg,servo_deg,spring_deg,mass_g\n0,0,0,0,-50\n0.01,0,0,0,0\n")
+    binary = tmp_path / "log.bin.csv"
+    binary.write_bytes(bytes(range(256)))
+    cases = [
+        (["identify", str(csv)], "mass_g"),
+        (["identify", str(binary)], "binary"),
+        (["identify", str(tmp_path / "x" / "log.npz")], "LOG"),
+        (["spring", "design", "--target-ks-nm-per-deg", "0.066", "--max-torque-nm", "0.64",
+          "--od-mm", "70", "--id-mm", "69", "--servo", "none", "--out", str(tmp_path / "s")],
+         "--id-mm"),
+        (["run", "elbow-fold", "--set", "scenario.contact=foot"], "scenario.contact"),
+        (["run", "elbow-fold", "--set", "scenario.joint=wrist"], "scenario.joint"),
+        (["safety-case", "arm", "--samples", "-1", "--out", str(tmp_path / "c")], "--samples"),
+        (["campaign", "handshake", "--samples", "2", "--vary", "ks_scale", "--vary", "ks_scale",
+          "--out", str(tmp_path / "v")], "--vary"),
+    ]  # fmt: skip
+    for argv, key in cases:
+        (tmp_path / "x").mkdir(exist_ok=True)
+        (tmp_path / "x" / "log.npz").write_bytes(b"PK")
+        assert main(argv) == 2, argv
+        err = capsys.readouterr().err
+        assert key in err and err.count("\n") == 1 and "Traceback" not in err, (argv, err)

@@ -56,6 +56,9 @@ VARIATIONS = {
     "supply_drop_v": (0.0, 2.0),  # supply sag at a servo's stall current
 }
 PLANT_VARIATIONS = ("friction_scale", "backlash_deg", "latency_ms", "supply_drop_v")
+# variations that change the arm's effective masses or the limit a rigid run is judged in: their
+# rows' PFL is computed on their own states (the others' along the base arm's nominal run)
+INERTIA_VARIATIONS = {"plant_mass_scale", "plant_payload_kg", "controller_mode"}
 ROW_METRICS = (
     "pfl",
     "peak_contact_force_n",
@@ -223,27 +226,31 @@ class World:
         return finish(sim, trajectory, recorder, "hand", "grip").metrics, recorder
 
     def _row_pfl(self, config: Config, sample: Sample, recorder, metrics: dict) -> dict:
-        """The row's PFL table (:mod:`sea_arm.safety.pfl.rows`): along this arm's nominal run
-        (the base person's, simulated once per arm) when the arm is the base's, on the run's own
-        states otherwise (``--vary``: another arm every sample)."""
+        """The row's PFL table (:mod:`sea_arm.safety.pfl.rows`): along the base arm's nominal run
+        (the base person's, simulated once) when the sample's arm has the base's masses and runs
+        in its limit, on the run's own states otherwise (``--vary`` of the masses or the
+        controller mode)."""
         from ..safety.pfl.rows import RowPfl
         from ..scenarios.social_params import HANDSHAKE_PFL, pfl_spec
 
-        arm = replace(config, scenario=self.base.scenario)
+        # a variation that leaves the arm's masses and the limit it runs in as the base's (the
+        # springs, the friction, the bus...) is judged along the base arm's nominal run too
+        along_base = not (set(sample.variation) & INERTIA_VARIATIONS)
+        arm = replace(self.base if along_base else config, scenario=self.base.scenario)
         found = next((kept for kept in self._pfl if kept[0] == arm), None)
         if found is None:
             if len(self._pfl) > 8:  # another arm every sample (--vary): keep a few
                 self._pfl.clear()
             spec = pfl_spec(HANDSHAKE_PFL, self.sim.description)
-            as_run = "locked" if config.controller.mode == "rigid" else "sea"
-            rows = RowPfl(self.sim.model, config, as_run, spec.edge_radius_m)
-            if not sample.variation:
+            as_run = "locked" if arm.controller.mode == "rigid" else "sea"
+            rows = RowPfl(self.sim.model, arm, as_run, spec.edge_radius_m)
+            if along_base:
                 nominal, log = self._simulate(arm, False)
                 rows.set_nominal(log.controller_arrays(), nominal["gesture_marks_s"])
             found = (arm, rows, spec)
             self._pfl.append(found)
         _, rows, spec = found
-        marks = None if sample.variation else metrics["gesture_marks_s"]
+        marks = metrics["gesture_marks_s"] if along_base else None
         return rows.table(recorder.controller_arrays(), spec, metrics["peak_contact_force_n"],
                           marks)  # fmt: skip
 

@@ -176,8 +176,13 @@ def pfl_summary(finished: list[dict]) -> dict | None:
         out["by_region"][region] = entry
     contacts = [t["contact"] for _, t in tables if t.get("contact")]
     if contacts:
+        areas = sorted({a for c in contacts for a in c.get("pass_by_area", {})})
         out["contact"] = {
             "pass_rate": sum(bool(c["pass"]) for c in contacts) / len(contacts),
+            "pass_rate_by_area": {
+                a: sum(bool(c.get("pass_by_area", {}).get(a)) for c in contacts) / len(contacts)
+                for a in areas
+            },
             "max_pressure_n_per_cm2": max(c.get("pressure_n_per_cm2") or 0.0 for c in contacts),
             "region": contacts[0]["region"],
         }

@@ -24,7 +24,7 @@ from ..safety.verdict import JOINT_ROWS, judge
 
 STYLE = """body{font-family:sans-serif;margin:2em;max-width:1400px}table{border-collapse:collapse}
 td,th{border:1px solid #ccc;padding:2px 8px;text-align:right}td:first-child{text-align:left}
-.ok{background:#c8f0c8}.warn{background:#fbe7a1}.bad{background:#f5b5b0}
+.ok{background:#c8f0c8}.warn{background:#fbe7a1}.bad{background:#f5b5b0}.touch{background:#dfe7fb}
 img{max-width:640px;margin:4px}
 #verdict,.verdict{font-size:1.4em;padding:.6em 1em;border-radius:6px;margin:1em 0}
 .safe{background:#c8f0c8;border:2px solid #3a3}
@@ -93,7 +93,13 @@ def _joint_css(key: str, value) -> str:
     """Colour a cell by how close it is to its limit."""
     if key == "servo_overload" and isinstance(value, bool):
         return "bad" if value else "ok"
-    if key in ("servo_load", "deflection_fraction") and isinstance(value, (int, float)):
+    if key == "servo_at_cap_s" and isinstance(value, (int, float)):
+        from ..safety.metrics import OVERLOAD_MIN_S
+
+        return "bad" if value >= OVERLOAD_MIN_S else ("touch" if value > 0 else "ok")
+    if key == "servo_load" and isinstance(value, (int, float)):  # at the cap: a touch (blue)
+        return "touch" if value >= 0.999 else ("warn" if value > 0.8 else "ok")  # unless held
+    if key == "deflection_fraction" and isinstance(value, (int, float)):
         return "bad" if value > 1.0 else ("warn" if value > 0.8 else "ok")
     if key == "false_switches" and isinstance(value, int):
         return "bad" if value else "ok"

@@ -34,6 +34,7 @@ JOINT_ROWS = (  # (metric key, label with unit)
     ("servo_load", "peak servo torque / cap [-]"),
     ("peak_servo_torque_nm", "peak servo torque [N m]"),
     ("servo_max_torque_nm", "servo cap (Torque Limit) [N m]"),
+    ("servo_at_cap_s", f"time at the cap [s] (a touch; an overload from {OVERLOAD_MIN_S:g} s)"),
     ("servo_overload", f"servo overload (at the cap >= {OVERLOAD_MIN_S * 1000:g} ms)"),
     ("peak_spring_deflection_deg", "peak spring deflection [deg]"),
     ("design_deflection_deg", "design deflection [deg]"),

@@ -187,7 +187,10 @@ class RowPfl:
             link = _contact_link(self.inertia.robot, speeds)
             surfaces = self.surfaces.get(link) or [s for v in self.surfaces.values() for s in v]
             contact = contact_summary(peak_force_n, body, spec.contact_transient, surfaces)
-            contact.pop("pressure_by_area")
+            # each of the region's specific areas: its pressure within its limit (compact)
+            contact["pass_by_area"] = {
+                c["area"]: c["pass"] for c in contact.pop("pressure_by_area")
+            }
         return {
             "as_run": self.as_run,
             "regions_judged": list(spec.regions),
