@@ -131,10 +131,11 @@ def test_a_recording_without_torques_says_what_is_missing(tmp_path, capsys):
     csv = tmp_path / "free.csv"
     csv.write_text("time_s,goal_deg,servo_deg,spring_deg\n"
                    + "\n".join(f"{x},90,90,0" for x in t) + "\n")  # fmt: skip
-    assert main(["identify", str(csv), "--out", str(tmp_path / "o"), "--json"]) == 0
-    summary = json.loads(capsys.readouterr().out)
-    assert summary["identified"] == {} and summary["missing"]
-    assert "[springs" not in (tmp_path / "o" / "identified.toml").read_text()
+    # nothing identified: exit 1, say what is missing, and write nothing --config would take
+    assert main(["identify", str(csv), "--out", str(tmp_path / "o"), "--json"]) == 1
+    err = capsys.readouterr().err
+    assert "identified nothing" in err and "no applied torque" in err
+    assert not (tmp_path / "o").exists()
 
 
 def test_bad_recordings_are_refused_in_one_line(tmp_path, capsys):

@@ -9,6 +9,8 @@ import stat
 import subprocess
 import sys
 
+import pytest
+
 from sea_arm.cli import main
 
 
@@ -54,6 +56,7 @@ def _modes(root):
     return bad
 
 
+@pytest.mark.slow  # a run, a campaign, its report and a seaify in a fresh process (~25 s)
 def test_files_honour_the_umask(tmp_path):
     import pybullet_data
 
