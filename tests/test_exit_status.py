@@ -52,7 +52,7 @@ def test_a_ctrl_c_while_the_engines_load_exits_130_quietly():
         pytest.skip("the sea-arm entry point is not installed beside this interpreter")
     process = subprocess.Popen([entry, "keys"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                text=True)  # fmt: skip
-    time.sleep(0.3)  # Python is up, the package (PyBullet, Pinocchio) is still loading
+    time.sleep(0.5)  # Python is up, the package (PyBullet, Pinocchio) is still loading
     process.send_signal(signal.SIGINT)
     out, err = process.communicate(timeout=60)
     assert process.returncode == 130, (process.returncode, err)

@@ -92,11 +92,14 @@ def main(argv: list[str] | None = None) -> int:
     from ..io import provenance
 
     provenance.COMMAND = ["sea-arm", *(sys.argv[1:] if argv is None else argv)]
-    parser = build_parser()
     try:
+        parser = build_parser()  # imports every scenario: part of the start-up
         args = parser.parse_args(argv)
     except SystemExit as done:  # --help, --version, or a usage error already printed
         return int(done.code or 0)
+    except KeyboardInterrupt:  # a Ctrl-C while starting: quietly
+        print("interrupted", file=sys.stderr)
+        return 130
     if threading.current_thread() is threading.main_thread():
         signal.signal(signal.SIGTERM, _terminate)
     try:
