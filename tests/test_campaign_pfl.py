@@ -70,6 +70,7 @@ def test_a_still_instant_is_one_no_point_can_move_at():
         assert np.all(speeds <= rows.bound @ np.abs(rates) + 1e-12)
 
 
+@pytest.mark.slow  # two small exact campaigns (~15 s)
 def test_campaign_rows_and_summary_carry_the_pfl(tmp_path):
     summary = run_campaign("handshake", 3, 0, tmp_path, workers=1)
     rows = [json.loads(line) for line in (tmp_path / "rows.jsonl").read_text().splitlines()]

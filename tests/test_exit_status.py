@@ -18,6 +18,7 @@ def test_a_run_exits_1_when_unsafe_and_0_when_safe(tmp_path, capsys):
     assert main(["run", "bench-stiffness", "--no-replay", "--out", str(tmp_path / "k")]) == 0
 
 
+@pytest.mark.slow  # four handshake-tug runs (~12 s)
 def test_compare_exits_1_when_a_variant_is_unsafe_and_prints_a_short_table(tmp_path, capsys):
     assert main(["compare", "handshake-tug", "--by", "controller",
                  "--out", str(tmp_path / "c")]) == 1  # fmt: skip

@@ -48,6 +48,7 @@ def _json_numbers(value, found: list, words: set) -> None:
             _json_numbers(v, found, words)
 
 
+@pytest.mark.slow  # five scenario runs, four folds, the validation and Chromium (~20 s)
 @pytest.mark.skipif(not __import__("shutil").which("chromium"), reason="needs chromium")
 def test_the_case_has_every_hazard_the_fold_the_pressures_and_only_json_numbers(tmp_path, capsys):
     out = tmp_path / "case"
