@@ -19,15 +19,21 @@ from sea_arm.scenarios.social_params import HANDSHAKE_PFL, pfl_spec
 FAST = tuple(campaign_samples.FIDELITIES["fast"])
 
 
+def _row_and_exact(world, spec, sample, varied: bool) -> tuple[dict, dict]:
+    """A sample's row PFL table and `sea-arm pfl`'s exact one on the same run."""
+    config = campaign_samples.sample_config(world.base, sample)
+    metrics, recorder = world._simulate(config, varied)
+    row = world._row_pfl(config, sample, recorder, metrics)
+    exact, _ = pfl_metrics(recorder.controller_arrays(), world.sim.model, config, spec,
+                           metrics["peak_contact_force_n"])  # fmt: skip
+    return row, exact
+
+
 def test_row_margins_are_the_exact_ones_along_the_nominal_run():
     world = campaign_samples.World("handshake", FAST, True)
     spec = pfl_spec(HANDSHAKE_PFL, world.sim.description)
     for sample in campaign_samples.draw_samples(3, 5):
-        config = campaign_samples.sample_config(world.base, sample)
-        metrics, recorder = world._simulate(config, False)
-        row = world._row_pfl(config, sample, recorder, metrics)
-        exact, _ = pfl_metrics(recorder.controller_arrays(), world.sim.model, config, spec,
-                               metrics["peak_contact_force_n"])  # fmt: skip
+        row, exact = _row_and_exact(world, spec, sample, False)
         for region in spec.regions:
             mine, theirs = row["by_region"][region], exact["by_region"][region]
             # the reach is the nominal's bit for bit; the return uses its configurations with
@@ -43,11 +49,7 @@ def test_a_varied_servo_is_judged_along_the_base_arms_nominal_run_within_its_mar
     world = campaign_samples.World("handshake", FAST, True)
     spec = pfl_spec(HANDSHAKE_PFL, world.sim.description)
     for sample in campaign_samples.draw_samples(2, 0, vary=["friction_scale", "latency_ms"]):
-        config = campaign_samples.sample_config(world.base, sample)
-        metrics, recorder = world._simulate(config, True)
-        row = world._row_pfl(config, sample, recorder, metrics)
-        exact, _ = pfl_metrics(recorder.controller_arrays(), world.sim.model, config, spec,
-                               metrics["peak_contact_force_n"])  # fmt: skip
+        row, exact = _row_and_exact(world, spec, sample, True)
         for region in spec.regions:
             assert row["by_region"][region]["min_margin_m_s"] == pytest.approx(
                 exact["by_region"][region]["min_margin_m_s"], abs=0.01

@@ -286,8 +286,8 @@ def contact_summary(peak_force_n: float, body: BodyRegion, transient: bool,
     ``surfaces`` (:mod:`.contact`); the highest share of its limit is the contact's."""
     force_limit = body.force_limit_n(transient)
     energy, energy_limit = energy_j(peak_force_n, body), energy_j(force_limit, body)
-    by_area = [pressure_check(peak_force_n, surfaces, a, transient) for a in areas_of(body.name)]
-    by_area = [c for c in by_area if c is not None]
+    by_area = [pressure_check(peak_force_n, surfaces, a, transient)
+               for a in areas_of(body.name) if surfaces]  # fmt: skip
     worst = max(by_area, key=lambda c: c["pressure_n_per_cm2"] / max(
         c["pressure_limit_n_per_cm2"], 1e-12)) if by_area else None  # fmt: skip
     return {
