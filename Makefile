@@ -23,10 +23,10 @@ demo: $(STAMP)  ## set up, then run the main job with its defaults (results in r
 	$(VENV)/bin/sea-arm demo
 
 test: $(STAMP)  ## set up, then run the test suite on every core (not the long sweeps: test-all)
-	$(VENV)/bin/pytest -q -n auto -m "not slow"
+	$(VENV)/bin/pytest -q -n auto --dist loadgroup -m "not slow"
 
 test-slow: $(STAMP)  ## the long property sweeps alone (marked slow)
-	$(VENV)/bin/pytest -q -n auto -m slow
+	$(VENV)/bin/pytest -q -n auto --dist loadgroup -m slow
 
 test-all: test test-slow  ## everything: make test, then the long sweeps (what .ci/run runs)
 

@@ -21,6 +21,11 @@ from sea_arm.runner import build_config, run_scenario
 from sea_arm.viz.scene import ARROW_M_PER_N, ARROW_MIN_M, SHELL_SHOWN, RunScene, urdf_visuals
 from tests.conftest import chromium_screenshot
 
+# meshcat's servers take the first free ports from 6000 and 7000: two viewers in two workers at
+# once would answer on each other's ports and fail the "nothing left listening" checks, so every
+# viewer test runs in one worker (make test's --dist loadgroup)
+pytestmark = pytest.mark.xdist_group("meshcat_ports")
+
 
 @pytest.fixture(scope="module")
 def hold_run(tmp_path_factory):
